@@ -1,0 +1,122 @@
+// Plant + controller + integrator stepped exactly as spec §6: at tick k the
+// controller runs on x_k, one record goes to the caller's sink, then the plant
+// advances to t_{k+1} with the commands held. The last tick is recorded but
+// not integrated. Real-time safe when the stepper and the sink are.
+#pragma once
+
+#include <cstdint>
+
+#include "kneectl/controller.hpp"
+#include "kneectl/plant.hpp"
+#include "kneectl/rk4.hpp"
+
+namespace kneectl {
+
+// Where the scheduler's fatigue comes from.
+enum class FatigueSource : std::uint8_t {
+  observer,  // the controller's model (what firmware can do)
+  plant,     // the simulated μ (the paper's choice; simulation only)
+};
+
+template <typename Scalar>
+struct ClosedLoopConfig {
+  PlantParams<Scalar> plant{};
+  PlantState<Scalar> initial_state = make_plant_state(Scalar(0), Scalar(0), Scalar(0), Scalar(1));
+  ControllerConfig<Scalar> controller{};
+  FatigueSource fatigue_source = FatigueSource::observer;
+  std::uint64_t duration_ticks = 10000;  // N: ticks 0 … N are recorded
+  std::uint32_t substeps = 10;           // RK4 steps per tick
+};
+
+// Fixed-step RK4 between ticks (the default integrator).
+template <typename Scalar>
+struct Rk4Stepper {
+  std::uint32_t substeps = 10;
+
+  // Advances x over dt_s with u held. Always succeeds; the loop checks finiteness.
+  bool advance(const KneePlant<Scalar>& plant, PlantState<Scalar>& x, const PlantInput<Scalar>& u,
+               Scalar dt_s) const noexcept {
+    x = rk4_integrate(x, dt_s, substeps, [&plant, &u](const PlantState<Scalar>& s) noexcept {
+      return plant.derivative(s, u);
+    });
+    return true;
+  }
+};
+
+// What the sink receives once per tick.
+template <typename Scalar>
+struct TickRecord {
+  std::uint64_t tick;
+  Scalar t_s;
+  PlantState<Scalar> state;  // x_k
+  Command<Scalar> command;   // tick k's commands
+  TorqueBreakdown<Scalar> torques;  // from x_k and tick k's commands
+};
+
+enum class RunStatus : std::uint8_t {
+  completed,
+  non_finite_state,   // x at failed_tick holds NaN or inf
+  integrator_failed,  // the stepper could not reach failed_tick
+};
+
+struct RunResult {
+  RunStatus status = RunStatus::completed;
+  std::uint64_t ticks_recorded = 0;
+  std::uint64_t failed_tick = 0;
+};
+
+template <typename Scalar>
+class ClosedLoop {
+ public:
+  // Precondition: config.controller.validate().ok(), substeps >= 1.
+  explicit ClosedLoop(const ClosedLoopConfig<Scalar>& config) noexcept
+      : config_(config), plant_(config.plant), controller_(config.controller) {}
+
+  [[nodiscard]] const ClosedLoopConfig<Scalar>& config() const noexcept { return config_; }
+  [[nodiscard]] const KneePlant<Scalar>& plant() const noexcept { return plant_; }
+
+  // Runs ticks 0 … duration_ticks from the initial state. Stepper: anything
+  // with bool advance(plant, x&, input, dt_s); Sink: callable on TickRecord.
+  template <typename Stepper, typename Sink>
+  RunResult run(Stepper& stepper, Sink&& sink) noexcept {
+    controller_.reset();
+    PlantState<Scalar> x = config_.initial_state;
+    const Scalar dt_s = Scalar(1) / config_.controller.rate_hz;
+    RunResult result{};
+    for (std::uint64_t k = 0; k <= config_.duration_ticks; ++k) {
+      if (!x.allFinite()) {
+        result.status = RunStatus::non_finite_state;
+        result.failed_tick = k;
+        return result;
+      }
+      const Scalar theta = x[state_index::theta];
+      const Command<Scalar> cmd = config_.fatigue_source == FatigueSource::plant
+                                      ? controller_.tick(theta, fatigue_of(x))
+                                      : controller_.tick(theta);
+      const PlantInput<Scalar> u{cmd.motor_torque_Nm, cmd.u_fes};
+      sink(TickRecord<Scalar>{k, static_cast<Scalar>(k) / config_.controller.rate_hz, x, cmd, plant_.torques(x)});
+      ++result.ticks_recorded;
+      if (k == config_.duration_ticks) break;
+      if (!stepper.advance(plant_, x, u, dt_s)) {
+        result.status = RunStatus::integrator_failed;
+        result.failed_tick = k + 1;
+        return result;
+      }
+    }
+    return result;
+  }
+
+  // The default: RK4 with the configured substeps.
+  template <typename Sink>
+  RunResult run(Sink&& sink) noexcept {
+    Rk4Stepper<Scalar> stepper{config_.substeps};
+    return run(stepper, static_cast<Sink&&>(sink));
+  }
+
+ private:
+  ClosedLoopConfig<Scalar> config_;
+  KneePlant<Scalar> plant_;
+  HybridController<Scalar> controller_;
+};
+
+}  // namespace kneectl

@@ -1,0 +1,136 @@
+// Physical parameters of the knee plant (spec §3). Plain aggregates, validated
+// once at configuration time; validate() never throws and never allocates.
+#pragma once
+
+#include <cmath>
+
+namespace kneectl {
+
+// What validate() found wrong: the offending field (as named in the config,
+// relative to its section) and what was expected. Both point at literals.
+struct ParamError {
+  const char* field = nullptr;
+  const char* expected = nullptr;
+  [[nodiscard]] constexpr bool ok() const noexcept { return field == nullptr; }
+};
+
+namespace detail {
+template <typename Scalar>
+[[nodiscard]] constexpr bool finite(Scalar v) noexcept {
+  return std::isfinite(v);
+}
+template <typename Scalar>
+[[nodiscard]] constexpr bool positive_finite(Scalar v) noexcept {
+  return std::isfinite(v) && v > Scalar(0);
+}
+}  // namespace detail
+
+// Shank and foot as one rigid body about the knee axis.
+template <typename Scalar>
+struct ShankParams {
+  Scalar mass_kg = Scalar(4.23);
+  Scalar com_distance_m = Scalar(0.37);
+  Scalar inertia_kgm2 = Scalar(0.769);  // about the knee axis, not the centre of mass
+  Scalar gravity_mps2 = Scalar(10);
+  Scalar theta_eq_rad = Scalar(0);  // offset of θ from the hanging position (spec §9.3)
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (!detail::positive_finite(mass_kg)) return {"mass_kg", "a finite number > 0"};
+    if (!detail::finite(com_distance_m)) return {"com_distance_m", "a finite number"};
+    if (!detail::positive_finite(inertia_kgm2)) return {"inertia_kgm2", "a finite number > 0"};
+    if (!detail::finite(gravity_mps2)) return {"gravity_mps2", "a finite number"};
+    if (!detail::finite(theta_eq_rad)) return {"theta_eq_rad", "a finite number"};
+    return {};
+  }
+};
+
+// Passive joint torque of eq 2 (ligaments, tendons, orthosis), written in the
+// anatomical flexion angle φ.
+template <typename Scalar>
+struct PassiveParams {
+  Scalar phi0_rad = Scalar(1.2);  // passive rest flexion
+  Scalar d1 = Scalar(2.0);        // N·m/rad, stiffness
+  Scalar d2 = Scalar(4.0);        // N·m·s/rad, damping
+  Scalar d3 = Scalar(0.001);      // N·m, flexion end stop gain
+  Scalar d4 = Scalar(4.0);        // 1/rad
+  Scalar d5 = Scalar(2.0);        // N·m, extension end stop gain
+  Scalar d6 = Scalar(-10.0);      // 1/rad
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (!detail::finite(phi0_rad)) return {"phi0_rad", "a finite number"};
+    if (!detail::finite(d1)) return {"d1", "a finite number"};
+    if (!detail::finite(d2)) return {"d2", "a finite number"};
+    if (!detail::finite(d3)) return {"d3", "a finite number"};
+    if (!detail::finite(d4)) return {"d4", "a finite number"};
+    if (!detail::finite(d5)) return {"d5", "a finite number"};
+    if (!detail::finite(d6)) return {"d6", "a finite number"};
+    return {};
+  }
+};
+
+// Activation and fatigue time constants (eqs 5–6). The plant and the
+// controller's fatigue observer each hold one copy.
+template <typename Scalar>
+struct MuscleDynamicsParams {
+  Scalar activation_tau_s = Scalar(0.26);
+  Scalar fatigue_tau_s = Scalar(29.17);
+  Scalar recovery_tau_s = Scalar(48.09);
+  Scalar mu_min = Scalar(2.61e-9);
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (!detail::positive_finite(activation_tau_s)) return {"activation_tau_s", "a finite number > 0"};
+    if (!detail::positive_finite(fatigue_tau_s)) return {"fatigue_tau_s", "a finite number > 0"};
+    if (!detail::positive_finite(recovery_tau_s)) return {"recovery_tau_s", "a finite number > 0"};
+    if (!(detail::finite(mu_min) && mu_min > Scalar(0) && mu_min < Scalar(1)))
+      return {"mu_min", "a finite number in (0, 1)"};
+    return {};
+  }
+};
+
+// Quadriceps torque of eq 3 plus its activation/fatigue dynamics.
+template <typename Scalar>
+struct MuscleParams {
+  Scalar c0 = Scalar(95.95);    // N·m
+  Scalar c1 = Scalar(278.11);   // N·m/rad
+  Scalar c2 = Scalar(-139.05);  // N·m/rad²
+  Scalar c3 = Scalar(0.1);      // s/rad, force–velocity
+  MuscleDynamicsParams<Scalar> dynamics{};
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (!detail::finite(c0)) return {"c0", "a finite number"};
+    if (!detail::finite(c1)) return {"c1", "a finite number"};
+    if (!detail::finite(c2)) return {"c2", "a finite number"};
+    if (!detail::finite(c3)) return {"c3", "a finite number"};
+    return dynamics.validate();
+  }
+};
+
+// Current mapping of eq 4; only reported, the plant is driven by u.
+template <typename Scalar>
+struct StimulatorParams {
+  Scalar threshold_current_mA = Scalar(18.1);
+  Scalar saturation_current_mA = Scalar(60);
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (!(detail::finite(threshold_current_mA) && threshold_current_mA >= Scalar(0)))
+      return {"threshold_current_mA", "a finite number >= 0"};
+    if (!(detail::finite(saturation_current_mA) && saturation_current_mA > threshold_current_mA))
+      return {"saturation_current_mA", "a finite number > threshold_current_mA"};
+    return {};
+  }
+
+  // Eq 4, with the stimulator switched off (0 mA) when u = 0.
+  [[nodiscard]] constexpr Scalar current_mA(Scalar u) const noexcept {
+    if (u <= Scalar(0)) return Scalar(0);
+    return threshold_current_mA + u * (saturation_current_mA - threshold_current_mA);
+  }
+};
+
+template <typename Scalar>
+struct PlantParams {
+  ShankParams<Scalar> shank{};
+  PassiveParams<Scalar> passive{};
+  MuscleParams<Scalar> muscle{};
+};
+
+}  // namespace kneectl

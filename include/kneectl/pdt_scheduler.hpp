@@ -1,0 +1,94 @@
+// Persistent-dwell-time scheduler (paper eq 12, spec §5) on integer ticks.
+// A stage is τ (dwell, FES forced) followed by T (period): during T the motor
+// takes over as soon as the fatigue estimate drops below μ_th and keeps the
+// knee until the stage ends (the latch). Real-time safe.
+#pragma once
+
+#include <cstdint>
+
+#include "kneectl/parameters.hpp"
+
+namespace kneectl {
+
+// The paper's switch signal δ.
+enum class Mode : std::uint8_t {
+  motor = 1,
+  fes = 2,
+};
+
+enum class SchedulerType : std::uint8_t {
+  pdt,
+  fes_only,    // paper Fig. 7
+  robot_only,  // motor all the time
+};
+
+template <typename Scalar>
+struct SchedulerConfig {
+  SchedulerType type = SchedulerType::pdt;
+  std::uint64_t dwell_ticks = 1000;   // τ = 10 s at 100 Hz
+  std::uint64_t period_ticks = 2000;  // T = 20 s at 100 Hz
+  Scalar fatigue_threshold = Scalar(0.95);
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (period_ticks == 0) return {"period_s", "a whole number of ticks > 0"};
+    if (dwell_ticks > UINT64_MAX - period_ticks) return {"dwell_s", "dwell + period to fit in 64-bit ticks"};
+    if (!(detail::finite(fatigue_threshold) && fatigue_threshold >= Scalar(0) && fatigue_threshold <= Scalar(1)))
+      return {"fatigue_threshold", "a finite number in [0, 1]"};
+    return {};
+  }
+};
+
+struct SchedulerState {
+  bool latched = false;
+  std::uint64_t latched_stage = 0;  // the stage the latch belongs to
+};
+
+struct ScheduleDecision {
+  Mode mode;
+  std::uint64_t stage;  // p under pdt, 0 otherwise
+};
+
+template <typename Scalar>
+class PdtScheduler {
+ public:
+  constexpr explicit PdtScheduler(const SchedulerConfig<Scalar>& config) noexcept : c_(config) {}
+
+  [[nodiscard]] constexpr const SchedulerConfig<Scalar>& config() const noexcept { return c_; }
+
+  [[nodiscard]] constexpr ScheduleDecision decide(SchedulerState& state, std::uint64_t tick,
+                                                  Scalar fatigue_estimate) const noexcept {
+    switch (c_.type) {
+      case SchedulerType::fes_only:
+        return {Mode::fes, 0};
+      case SchedulerType::robot_only:
+        return {Mode::motor, 0};
+      case SchedulerType::pdt:
+        break;
+    }
+    const std::uint64_t stage_ticks = c_.dwell_ticks + c_.period_ticks;
+    const std::uint64_t stage = tick / stage_ticks;
+    const std::uint64_t in_stage = tick % stage_ticks;
+    // The latch belongs to one stage; checking the stage index (not only the
+    // dwell) also ends it when the dwell is zero.
+    if (in_stage < c_.dwell_ticks || state.latched_stage != stage) state.latched = false;
+    if (in_stage < c_.dwell_ticks) return {Mode::fes, stage};
+    // A NaN estimate compares false; treat it as fatigued so the motor takes
+    // the load rather than stimulating a muscle whose state is unknown.
+    if (state.latched || !(fatigue_estimate >= c_.fatigue_threshold)) {
+      state.latched = true;
+      state.latched_stage = stage;
+      return {Mode::motor, stage};
+    }
+    return {Mode::fes, stage};
+  }
+
+  // Mode before tick 0 (spec §5): robot_only starts on the motor, others on FES.
+  [[nodiscard]] constexpr Mode initial_mode() const noexcept {
+    return c_.type == SchedulerType::robot_only ? Mode::motor : Mode::fes;
+  }
+
+ private:
+  SchedulerConfig<Scalar> c_;
+};
+
+}  // namespace kneectl

@@ -1,0 +1,3 @@
+kneectl_add_gtest(core_tests
+  plant_test.cpp
+)
