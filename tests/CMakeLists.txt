@@ -9,3 +9,9 @@ function(kneectl_add_gtest name)
 endfunction()
 
 add_subdirectory(core)
+add_subdirectory(realtime)
+
+# The CMake package: install, find_package from a separate project, build, run.
+add_test(NAME package_find_package_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_test -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
