@@ -25,7 +25,7 @@ class FatigueObserver {
  public:
   // Precondition: substeps >= 1, dt_s > 0, params validated.
   constexpr FatigueObserver(const MuscleDynamicsParams<Scalar>& params, Scalar dt_s, std::uint32_t substeps) noexcept
-      : p_(params), dt_s_(dt_s), substeps_(substeps) {}
+      : p_(params), rates_(MuscleRateConstants<Scalar>::from(params)), dt_s_(dt_s), substeps_(substeps) {}
 
   [[nodiscard]] constexpr const MuscleDynamicsParams<Scalar>& params() const noexcept { return p_; }
 
@@ -33,7 +33,7 @@ class FatigueObserver {
   void advance(FatigueObserverState<Scalar>& s, Scalar u) const noexcept {
     using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
     const auto rhs = [this, u](const Vec2& z) noexcept {
-      const MuscleRates<Scalar> r = muscle_rates(p_, z[0], z[1], u);
+      const MuscleRates<Scalar> r = muscle_rates(rates_, z[0], z[1], u);
       return Vec2(r.activation_per_s, r.fatigue_deficit_per_s);
     };
     const Vec2 z = rk4_integrate(Vec2(s.activation, s.fatigue_deficit), dt_s_, substeps_, rhs);
@@ -43,6 +43,7 @@ class FatigueObserver {
 
  private:
   MuscleDynamicsParams<Scalar> p_;
+  MuscleRateConstants<Scalar> rates_;
   Scalar dt_s_;
   std::uint32_t substeps_;
 };

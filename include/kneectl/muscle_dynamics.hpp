@@ -12,6 +12,23 @@
 
 namespace kneectl {
 
+// The constants of eqs 5–6 in the form the rates use, computed once at
+// configuration so the per-substep work is multiplications only (divisions
+// dominate the tick's cost otherwise).
+template <typename Scalar>
+struct MuscleRateConstants {
+  Scalar inv_activation_tau_per_s;
+  Scalar inv_fatigue_tau_per_s;
+  Scalar inv_recovery_tau_per_s;
+  Scalar one_minus_mu_min;
+
+  // Precondition: p.validate().ok().
+  [[nodiscard]] static constexpr MuscleRateConstants from(const MuscleDynamicsParams<Scalar>& p) noexcept {
+    const Scalar one(1);
+    return {one / p.activation_tau_s, one / p.fatigue_tau_s, one / p.recovery_tau_s, one - p.mu_min};
+  }
+};
+
 // Rates of the two muscle states; real-time safe.
 template <typename Scalar>
 struct MuscleRates {
@@ -20,15 +37,14 @@ struct MuscleRates {
 };
 
 template <typename Scalar>
-[[nodiscard]] constexpr MuscleRates<Scalar> muscle_rates(const MuscleDynamicsParams<Scalar>& p, Scalar activation,
+[[nodiscard]] constexpr MuscleRates<Scalar> muscle_rates(const MuscleRateConstants<Scalar>& k, Scalar activation,
                                                          Scalar fatigue_deficit, Scalar u) noexcept {
-  const Scalar one(1);
   // eq 6: T_a α̇ = u − α
-  const Scalar activation_rate = (u - activation) / p.activation_tau_s;
+  const Scalar activation_rate = (u - activation) * k.inv_activation_tau_per_s;
   // eq 5 with μ = 1 − δ: dμ/dt = (μ_min − μ) α / T_f + (1 − μ)(1 − α) / T_r
   //   ⇒ dδ/dt = (1 − μ_min − δ) α / T_f − δ (1 − α) / T_r
-  const Scalar deficit_rate = (one - p.mu_min - fatigue_deficit) * activation / p.fatigue_tau_s -
-                              fatigue_deficit * (one - activation) / p.recovery_tau_s;
+  const Scalar deficit_rate = (k.one_minus_mu_min - fatigue_deficit) * activation * k.inv_fatigue_tau_per_s -
+                              fatigue_deficit * (Scalar(1) - activation) * k.inv_recovery_tau_per_s;
   return {activation_rate, deficit_rate};
 }
 

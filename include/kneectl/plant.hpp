@@ -61,7 +61,11 @@ class KneePlant {
   using State = PlantState<Scalar>;
   using Input = PlantInput<Scalar>;
 
-  constexpr explicit KneePlant(const PlantParams<Scalar>& params) noexcept : p_(params) {}
+  constexpr explicit KneePlant(const PlantParams<Scalar>& params) noexcept
+      : p_(params),
+        muscle_(MuscleRateConstants<Scalar>::from(params.muscle.dynamics)),
+        max_gravity_torque_Nm_(params.shank.mass_kg * params.shank.gravity_mps2 * params.shank.com_distance_m),
+        inv_inertia_per_kgm2_(Scalar(1) / params.shank.inertia_kgm2) {}
 
   [[nodiscard]] constexpr const PlantParams<Scalar>& params() const noexcept { return p_; }
 
@@ -77,7 +81,7 @@ class KneePlant {
     const Scalar phi_dot = -x[state_index::omega];
     const auto& d = p_.passive;
     const auto& c = p_.muscle;
-    const Scalar gravity = p_.shank.mass_kg * p_.shank.gravity_mps2 * p_.shank.com_distance_m * std::sin(psi);
+    const Scalar gravity = max_gravity_torque_Nm_ * std::sin(psi);
     const Scalar passive = d.d1 * (phi - d.phi0_rad) + d.d2 * phi_dot + d.d3 * std::exp(d.d4 * phi) -
                            d.d5 * std::exp(d.d6 * phi);
     const Scalar fatigue = Scalar(1) - x[state_index::fatigue_deficit];
@@ -90,10 +94,10 @@ class KneePlant {
   [[nodiscard]] State derivative(const State& x, const Input& u) const noexcept {
     const TorqueBreakdown<Scalar> tq = torques(x);
     const MuscleRates<Scalar> m =
-        muscle_rates(p_.muscle.dynamics, x[state_index::activation], x[state_index::fatigue_deficit], u.u_fes);
+        muscle_rates(muscle_, x[state_index::activation], x[state_index::fatigue_deficit], u.u_fes);
     State dx;
     dx << x[state_index::omega],
-        (u.motor_torque_Nm + tq.fes_Nm - tq.gravity_Nm + tq.passive_Nm) / p_.shank.inertia_kgm2,
+        (u.motor_torque_Nm + tq.fes_Nm - tq.gravity_Nm + tq.passive_Nm) * inv_inertia_per_kgm2_,
         m.activation_per_s, m.fatigue_deficit_per_s;
     return dx;
   }
@@ -113,10 +117,10 @@ class KneePlant {
     const auto& d = p_.passive;
     const auto& c = p_.muscle;
     const auto& md = p_.muscle.dynamics;
-    const Scalar inv_j = one / p_.shank.inertia_kgm2;
+    const Scalar inv_j = inv_inertia_per_kgm2_;
 
     // dφ/dθ = −1 and dφ̇/dω = −1.
-    const Scalar dgravity_dtheta = p_.shank.mass_kg * p_.shank.gravity_mps2 * p_.shank.com_distance_m * cos(psi);
+    const Scalar dgravity_dtheta = max_gravity_torque_Nm_ * cos(psi);
     const Scalar dpassive_dphi = d.d1 + d.d3 * d.d4 * exp(d.d4 * phi) - d.d5 * d.d6 * exp(d.d6 * phi);
     const Scalar shape = c.c2 * phi * phi + c.c1 * phi + c.c0;
     const Scalar dshape_dphi = Scalar(2) * c.c2 * phi + c.c1;
@@ -142,6 +146,10 @@ class KneePlant {
 
  private:
   PlantParams<Scalar> p_;
+  // Derived once from p_ (the divisions and products the right-hand side would repeat).
+  MuscleRateConstants<Scalar> muscle_;
+  Scalar max_gravity_torque_Nm_;  // m g l_c
+  Scalar inv_inertia_per_kgm2_;   // 1 / J
 };
 
 }  // namespace kneectl
