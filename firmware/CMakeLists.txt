@@ -1,0 +1,102 @@
+# kneectl firmware: the header-only core with Scalar = float on a Cortex-M4F
+# (QEMU mps2-an386), no heap, no exceptions, no RTTI. A project of its own,
+# configured with the cross toolchain:
+#   cmake -S firmware -B build/firmware --toolchain firmware/arm-none-eabi.cmake
+# The top-level build does this through ExternalProject (tests/firmware).
+cmake_minimum_required(VERSION 3.25)
+project(kneectl_firmware LANGUAGES C CXX)
+
+if(NOT CMAKE_CROSSCOMPILING OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  message(FATAL_ERROR "kneectl firmware: configure with --toolchain ${CMAKE_CURRENT_SOURCE_DIR}/arm-none-eabi.cmake")
+endif()
+# Host flags must never reach the target (e.g. the asan preset's sanitizers).
+foreach(var CMAKE_C_FLAGS CMAKE_CXX_FLAGS CMAKE_EXE_LINKER_FLAGS)
+  if(${var} MATCHES "-fsanitize")
+    message(FATAL_ERROR "kneectl firmware: ${var} carries host flags (${${var}})")
+  endif()
+endforeach()
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)  # as the host: no FP contraction into FMA
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+
+get_filename_component(kneectl_default_root "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
+set(KNEECTL_ROOT "${kneectl_default_root}" CACHE PATH "kneectl source tree (include/, src/)")
+
+# Eigen is header-only and architecture independent: the host's headers serve.
+find_path(KNEECTL_EIGEN_INCLUDE_DIR Eigen/Core
+  HINTS /usr/include/eigen3 /usr/local/include/eigen3 PATH_SUFFIXES eigen3
+  NO_CMAKE_FIND_ROOT_PATH)
+if(NOT KNEECTL_EIGEN_INCLUDE_DIR)
+  message(FATAL_ERROR "kneectl firmware: Eigen 3 headers not found; set KNEECTL_EIGEN_INCLUDE_DIR")
+endif()
+
+# The core headers, for target code. Eigen as a system directory (its own
+# headers are not ours to warn about). EIGEN_NO_DEBUG: no eigen_assert (it
+# would pull in assert → abort → printf); EIGEN_DONT_VECTORIZE: Cortex-M has
+# no SIMD Eigen knows, say so rather than rely on detection;
+# EIGEN_NO_MALLOC: any Eigen heap path would be a hard error (we only use
+# fixed-size objects, so there is none).
+add_library(fw_core INTERFACE)
+target_include_directories(fw_core INTERFACE ${KNEECTL_ROOT}/include ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                             ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(fw_core SYSTEM INTERFACE ${KNEECTL_EIGEN_INCLUDE_DIR})
+target_compile_definitions(fw_core INTERFACE EIGEN_NO_DEBUG EIGEN_DONT_VECTORIZE EIGEN_NO_MALLOC)
+# -ffp-contract=off: g++ fuses a*b+c into VFMA by default in every -std mode
+# (the ISO-mode "off" default is C only), and which products fuse depends on
+# inlining, so figures would change with unrelated edits. Off, the target
+# rounds each operation as the host's float build does.
+target_compile_options(fw_core INTERFACE -ffp-contract=off
+  -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Wdouble-promotion -Werror)
+
+set(KNEECTL_FW_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
+
+# The C API, compiled from the same source file as the host library.
+add_library(fw_kneectl_c OBJECT ${KNEECTL_ROOT}/src/kneectl_c.cpp)
+target_link_libraries(fw_kneectl_c PUBLIC fw_core)
+
+add_library(fw_startup OBJECT src/startup.cpp)
+target_link_libraries(fw_startup PUBLIC fw_core)
+
+function(kneectl_fw_executable name)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:fw_startup> $<TARGET_OBJECTS:fw_kneectl_c>)
+  set_target_properties(${name} PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${KNEECTL_FW_LINKER_SCRIPT})
+  target_link_libraries(${name} PRIVATE fw_core)
+  target_link_options(${name} PRIVATE -T${KNEECTL_FW_LINKER_SCRIPT}
+                      -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map -Wl,--print-memory-usage)
+  add_custom_command(TARGET ${name} POST_BUILD
+    COMMAND ${CMAKE_SIZE} $<TARGET_FILE:${name}> VERBATIM)
+endfunction()
+
+# The whole paper closed loop (plant + controller), float.
+kneectl_fw_executable(fw src/paper_main.cpp)
+# The controller alone behind the C API, for the flash/RAM figures.
+kneectl_fw_executable(fw_ctrl_only src/ctrl_only_main.cpp)
+
+# Every public header compiles for the target on its own: one TU per header.
+file(GLOB KNEECTL_PUBLIC_HEADERS CONFIGURE_DEPENDS
+  ${KNEECTL_ROOT}/include/kneectl/*.hpp ${KNEECTL_ROOT}/include/kneectl/*.h)
+set(header_tus)
+foreach(header IN LISTS KNEECTL_PUBLIC_HEADERS)
+  get_filename_component(header_name ${header} NAME)
+  string(MAKE_C_IDENTIFIER ${header_name} tu_name)
+  set(tu ${CMAKE_CURRENT_BINARY_DIR}/header_tus/${tu_name}.cpp)
+  file(CONFIGURE OUTPUT ${tu} CONTENT "#include \"kneectl/${header_name}\"\n")
+  list(APPEND header_tus ${tu})
+  if(header_name MATCHES "\\.h$")  # C headers compile as C11 as well
+    set(tu ${CMAKE_CURRENT_BINARY_DIR}/header_tus/${tu_name}.c)
+    file(CONFIGURE OUTPUT ${tu} CONTENT "#include \"kneectl/${header_name}\"\n")
+    list(APPEND header_tus ${tu})
+  endif()
+endforeach()
+add_library(fw_header_check OBJECT ${header_tus})
+target_link_libraries(fw_header_check PRIVATE fw_core)
+
+# Exits with status 7: the exit path itself under test.
+kneectl_fw_executable(fw_exit_status src/exit_status_main.cpp)
