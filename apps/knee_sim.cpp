@@ -1,0 +1,199 @@
+// knee_sim: runs one closed-loop scenario (spec §6, §7) and writes the CSV to
+// stdout, a summary to stderr and optionally the summary as JSON.
+//
+// Exit codes: 0 success; 2 usage (bad options, bad --set syntax, an
+// integrator not built, an unwritable --summary-json); 3 configuration
+// (anything the loader rejects); 4 the run failed (non-finite state,
+// integrator failure, CSV write error). Everything that can fail with 2 or 3
+// is checked before the first CSV byte is written, so those leave stdout empty.
+#include <CLI/CLI.hpp>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config_loader.hpp"
+#include "csv_writer.hpp"
+#include "kneectl/closed_loop.hpp"
+#include "run_metrics.hpp"
+#include "scenario_config.hpp"
+
+#if defined(KNEECTL_HAVE_CVODE)
+#include "cvode_stepper.hpp"
+#endif
+
+#ifndef KNEECTL_VERSION
+#define KNEECTL_VERSION "unknown"
+#endif
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitUsage = 2;
+constexpr int kExitConfig = 3;
+constexpr int kExitRun = 4;
+
+// One line on stderr, whatever the message holds.
+void error_line(const std::string& message) {
+  std::string line = "knee_sim: ";
+  for (const char c : message) line += (c == '\n' || c == '\r') ? ' ' : c;
+  line += '\n';
+  std::fputs(line.c_str(), stderr);
+}
+
+struct RunOutcome {
+  kneectl::RunResult result;
+  std::string integrator_message;  // why the integrator failed, if it did
+};
+
+// One simulation with any stepper: CSV rows and metrics from the same values.
+template <typename Stepper>
+kneectl::RunResult run_with(const kneectl::Scenario& scenario, Stepper& stepper, kneectl::CsvWriter& csv,
+                            kneectl::RunMetrics& metrics) {
+  kneectl::ClosedLoop<double> loop(scenario.loop);
+  return loop.run(stepper, [&csv, &metrics](const kneectl::TickRecord<double>& record) {
+    const kneectl::CsvRow row = kneectl::make_csv_row(record);
+    csv.write_row(row);
+    metrics.add(row, record.tick, (record.command.status & kneectl::status::mode_changed) != 0);
+  });
+}
+
+std::string describe_scenario(const kneectl::Scenario& s) {
+  std::string out = "knee_sim: " + s.source + ": " + kneectl::to_string(s.integrator);
+  if (s.integrator == kneectl::Integrator::rk4) out += " (" + std::to_string(s.loop.substeps) + " substeps)";
+  out += ", scheduler " + std::string(kneectl::to_string(s.loop.controller.scheduler.type)) + ", reference " +
+         kneectl::to_string(s.loop.controller.reference.type) + ", " +
+         std::to_string(s.loop.duration_ticks + 1) + " ticks\n";
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"knee_sim: simulate the hybrid FES + motor knee controller; CSV on stdout, summary on stderr"};
+  std::string config_path;
+  std::vector<std::string> sets;
+  std::string integrator;
+  std::string summary_json_path;
+  app.add_option("--config", config_path, "scenario YAML file (see config/paper.yaml)")->required();
+  app.add_option("--set", sets, "override one config value, e.g. controller.scheduler.type=fes_only (repeatable)")
+      ->allow_extra_args(false);
+  app.add_option("--integrator", integrator, "override simulation.integrator")
+      ->check(CLI::IsMember({"rk4", "cvode"}));
+  app.add_option("--summary-json", summary_json_path, "also write the summary as JSON to this file");
+  app.set_version_flag("--version", std::string("knee_sim ") + KNEECTL_VERSION);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);  // --help, --version
+    error_line(std::string(e.what()) + " (see --help)");
+    return kExitUsage;
+  }
+
+  std::vector<kneectl::Override> overrides;
+  for (const std::string& s : sets) {
+    const std::optional<kneectl::Override> o = kneectl::parse_override(s);
+    if (!o) {
+      error_line("--set \"" + s + "\": expected dotted.key=value, e.g. controller.fes_pid.kp=1.87");
+      return kExitUsage;
+    }
+    overrides.push_back(*o);
+  }
+  if (!integrator.empty()) overrides.push_back({"simulation.integrator", integrator});
+
+  kneectl::Scenario scenario;
+  try {
+    scenario = kneectl::load_scenario(config_path, overrides);
+  } catch (const kneectl::ConfigError& e) {
+    error_line(e.what());
+    return kExitConfig;
+  } catch (const std::exception& e) {
+    error_line(config_path + ": cannot load: " + e.what());
+    return kExitConfig;
+  }
+
+#if defined(KNEECTL_HAVE_CVODE)
+  std::optional<kneectl::CvodeStepper> cvode;
+  if (scenario.integrator == kneectl::Integrator::cvode) {
+    try {
+      cvode.emplace(scenario.cvode_rtol, scenario.cvode_atol);
+    } catch (const std::exception& e) {
+      error_line(config_path + ": simulation.cvode: " + e.what());
+      return kExitConfig;
+    }
+  }
+#else
+  if (scenario.integrator == kneectl::Integrator::cvode) {
+    error_line(config_path + ": simulation.integrator: cvode integrator not built into this knee_sim; use rk4");
+    return kExitUsage;
+  }
+#endif
+
+  std::FILE* summary_json = nullptr;
+  if (!summary_json_path.empty()) {
+    summary_json = std::fopen(summary_json_path.c_str(), "w");
+    if (summary_json == nullptr) {
+      error_line("--summary-json " + summary_json_path + ": cannot write: " + std::strerror(errno));
+      return kExitUsage;
+    }
+  }
+
+  // From here on stdout receives the CSV.
+  kneectl::RunMetrics metrics({scenario.reference_settled_s(), 30.0});
+  kneectl::RunResult result;
+  std::string integrator_failure;
+  {
+    kneectl::CsvWriter csv(stdout);
+    csv.write_header();
+    if (scenario.integrator == kneectl::Integrator::rk4) {
+      kneectl::Rk4Stepper<double> rk4{scenario.loop.substeps};
+      result = run_with(scenario, rk4, csv, metrics);
+    }
+#if defined(KNEECTL_HAVE_CVODE)
+    if (scenario.integrator == kneectl::Integrator::cvode) {
+      result = run_with(scenario, *cvode, csv, metrics);
+      if (result.status == kneectl::RunStatus::integrator_failed) integrator_failure = cvode->error_message();
+    }
+#endif
+    if (!csv.flush()) {
+      error_line("cannot write the CSV to stdout: " + std::string(std::strerror(errno)));
+      if (summary_json != nullptr) std::fclose(summary_json);
+      return kExitRun;
+    }
+  }
+
+  const kneectl::RunSummary summary = metrics.summary();
+  const double rate = scenario.rate_hz;
+  const char* status = "completed";
+  int exit_code = kExitOk;
+  if (result.status == kneectl::RunStatus::non_finite_state) {
+    status = "non_finite_state";
+    exit_code = kExitRun;
+    error_line(config_path + ": simulation failed: the plant state is not finite at tick " +
+               std::to_string(result.failed_tick) + " (t = " +
+               std::to_string(static_cast<double>(result.failed_tick) / rate) + " s)");
+  } else if (result.status == kneectl::RunStatus::integrator_failed) {
+    status = "integrator_failed";
+    exit_code = kExitRun;
+    error_line(config_path + ": simulation failed: the " + kneectl::to_string(scenario.integrator) +
+               " integrator could not reach tick " + std::to_string(result.failed_tick) +
+               (integrator_failure.empty() ? "" : ": " + integrator_failure));
+  } else {
+    std::fputs(describe_scenario(scenario).c_str(), stderr);
+    std::fputs(kneectl::format_summary_text(summary).c_str(), stderr);
+  }
+
+  if (summary_json != nullptr) {
+    const std::string json = kneectl::format_summary_json(summary, status);
+    const bool written = std::fwrite(json.data(), 1, json.size(), summary_json) == json.size();
+    if (std::fclose(summary_json) != 0 || !written) {
+      error_line("--summary-json " + summary_json_path + ": write failed");
+      if (exit_code == kExitOk) exit_code = kExitRun;
+    }
+  }
+  return exit_code;
+}
