@@ -310,7 +310,7 @@ std::string CvodeStepper::error_message() const {
   } else {
     line += "at t = " + format_seconds(s.fail_from_s) + " s";
   }
-  line += " (step " + format_seconds(s.fail_from_s) + " -> " + format_seconds(s.fail_to_s) + " s";
+  line += " (advancing " + format_seconds(s.fail_from_s) + " -> " + format_seconds(s.fail_to_s) + " s";
   line += ", rtol " + format_seconds(s.rtol) + ", atol " + format_seconds(s.atol);
   if (s.max_steps) line += ", max_steps " + std::to_string(*s.max_steps);
   line += ")";
