@@ -6,3 +6,16 @@ kneectl_add_gtest(cvode_tests
   cross_check_test.cpp
 )
 target_link_libraries(cvode_tests PRIVATE kneectl_cvode)
+
+# Leaks and invalid accesses in the SUNDIALS ownership code: a short run under
+# valgrind memcheck (the asan preset covers the gtest suite with ASan/LSan).
+add_executable(cvode_smoke cvode_smoke.cpp)
+target_link_libraries(cvode_smoke PRIVATE kneectl_cvode kneectl_warnings)
+add_test(NAME cvode_smoke COMMAND cvode_smoke)
+find_program(KNEECTL_VALGRIND valgrind)
+# valgrind and AddressSanitizer do not mix; skip memcheck in sanitizer builds.
+if(KNEECTL_VALGRIND AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  add_test(NAME cvode_valgrind_memcheck
+    COMMAND ${KNEECTL_VALGRIND} --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible
+            $<TARGET_FILE:cvode_smoke>)
+endif()
