@@ -58,16 +58,18 @@ target_compile_options(fw_core INTERFACE -ffp-contract=off
 set(KNEECTL_FW_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
 
 # The C API, compiled from the same source file as the host library.
-add_library(fw_kneectl_c OBJECT ${KNEECTL_ROOT}/src/kneectl_c.cpp)
+# A static library so its object has a fixed path (libfw_kneectl_c.a) for
+# arm-none-eabi-size.
+add_library(fw_kneectl_c STATIC ${KNEECTL_ROOT}/src/kneectl_c.cpp)
 target_link_libraries(fw_kneectl_c PUBLIC fw_core)
 
 add_library(fw_startup OBJECT src/startup.cpp)
 target_link_libraries(fw_startup PUBLIC fw_core)
 
 function(kneectl_fw_executable name)
-  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:fw_startup> $<TARGET_OBJECTS:fw_kneectl_c>)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:fw_startup>)
   set_target_properties(${name} PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${KNEECTL_FW_LINKER_SCRIPT})
-  target_link_libraries(${name} PRIVATE fw_core)
+  target_link_libraries(${name} PRIVATE fw_core fw_kneectl_c)
   target_link_options(${name} PRIVATE -T${KNEECTL_FW_LINKER_SCRIPT}
                       -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map -Wl,--print-memory-usage)
   add_custom_command(TARGET ${name} POST_BUILD

@@ -35,3 +35,9 @@ endif()
 target_link_libraries(kneectl_cvode
   PUBLIC kneectl::core
   PRIVATE ${KNEECTL_SUNDIALS_LIBRARIES} kneectl_warnings)
+
+# ---- kneectl_c: the C API (include/kneectl/kneectl.h), Scalar = float --------
+# The same source is cross-compiled into the firmware (firmware/CMakeLists.txt).
+add_library(kneectl_c STATIC kneectl_c.cpp)
+add_library(kneectl::c ALIAS kneectl_c)
+target_link_libraries(kneectl_c PUBLIC kneectl::core PRIVATE kneectl_warnings)

@@ -1,0 +1,52 @@
+# Runs one firmware ELF on QEMU mps2-an386 with semihosting, writes what the
+# firmware printed to OUTPUT, echoes it, reports the wall time and checks the
+# exit status (carried by semihosting SYS_EXIT / SYS_EXIT_EXTENDED).
+#   cmake -DQEMU=… -DELF=… -DOUTPUT=… [-DEXPECT_STATUS=0] [-DEXPECT_TEXT=…] [-DTIMEOUT=…] -P run_qemu.cmake
+foreach(var QEMU ELF OUTPUT)
+  if(NOT DEFINED ${var})
+    message(FATAL_ERROR "run_qemu.cmake: -D${var}= is required")
+  endif()
+endforeach()
+if(NOT DEFINED EXPECT_STATUS)
+  set(EXPECT_STATUS 0)
+endif()
+if(NOT DEFINED TIMEOUT)
+  set(TIMEOUT 240)
+endif()
+if(NOT EXISTS "${ELF}")
+  message(FATAL_ERROR "run_qemu.cmake: ${ELF} does not exist (was the firmware built?)")
+endif()
+file(REMOVE "${OUTPUT}")
+
+# Semihosting output goes to a file chardev: with -nographic QEMU would
+# otherwise write it to the controlling terminal, not to our stdout.
+string(TIMESTAMP t0 "%s%f" UTC)
+execute_process(
+  COMMAND "${QEMU}" -M mps2-an386 -nographic -monitor none -serial none
+          -chardev "file,id=semihost,path=${OUTPUT}"
+          -semihosting-config enable=on,target=native,chardev=semihost
+          -kernel "${ELF}"
+  RESULT_VARIABLE status
+  OUTPUT_VARIABLE qemu_stdout
+  ERROR_VARIABLE qemu_stderr
+  TIMEOUT ${TIMEOUT})
+string(TIMESTAMP t1 "%s%f" UTC)
+math(EXPR elapsed_ms "(${t1} - ${t0}) / 1000")
+
+set(printed "")
+if(EXISTS "${OUTPUT}")
+  file(READ "${OUTPUT}" printed)
+endif()
+message("---- ${ELF} printed:\n${printed}---- end (QEMU wall time ${elapsed_ms} ms, exit status ${status})")
+if(qemu_stdout OR qemu_stderr)
+  message("QEMU stdout/stderr:\n${qemu_stdout}${qemu_stderr}")
+endif()
+if(NOT "${status}" STREQUAL "${EXPECT_STATUS}")
+  message(FATAL_ERROR "firmware exit status ${status}, expected ${EXPECT_STATUS}")
+endif()
+if(DEFINED EXPECT_TEXT)
+  string(FIND "${printed}" "${EXPECT_TEXT}" at)
+  if(at EQUAL -1)
+    message(FATAL_ERROR "firmware output lacks \"${EXPECT_TEXT}\"")
+  endif()
+endif()
