@@ -18,3 +18,4 @@ add_test(NAME package_find_package_consumer
 add_subdirectory(cvode)
 add_subdirectory(capi)
 add_subdirectory(firmware)
+add_subdirectory(peer)
