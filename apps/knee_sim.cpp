@@ -8,7 +8,9 @@
 // is checked before the first CSV byte is written, so those leave stdout empty.
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -65,11 +67,45 @@ kneectl::RunResult run_with(const kneectl::Scenario& scenario, Stepper& stepper,
 std::string describe_scenario(const kneectl::Scenario& s) {
   std::string out = "knee_sim: " + s.source + ": " + kneectl::to_string(s.integrator);
   if (s.integrator == kneectl::Integrator::rk4) out += " (" + std::to_string(s.loop.substeps) + " substeps)";
+  if (s.integrator == kneectl::Integrator::cvode) {
+    std::array<char, 64> tol{};
+    std::snprintf(tol.data(), tol.size(), " (rtol %g, atol %g)", s.cvode_rtol, s.cvode_atol);
+    out += tol.data();
+    if (s.cvode_max_steps != 0) out.insert(out.size() - 1, ", max_steps " + std::to_string(s.cvode_max_steps));
+  }
   out += ", scheduler " + std::string(kneectl::to_string(s.loop.controller.scheduler.type)) + ", reference " +
          kneectl::to_string(s.loop.controller.reference.type) + ", " +
          std::to_string(s.loop.duration_ticks + 1) + " ticks\n";
   return out;
 }
+
+#if defined(KNEECTL_HAVE_CVODE)
+// CVODE's work over the whole run (accumulated across the per-tick re-inits).
+std::string cvode_stats_text(const kneectl::CvodeStats& st) {
+  return "cvode: " + std::to_string(st.steps) + " steps, " + std::to_string(st.rhs_evals) + " RHS evaluations, " +
+         std::to_string(st.jac_evals) + " Jacobian evaluations, " + std::to_string(st.linear_setups) +
+         " linear-solver setups, " + std::to_string(st.error_test_failures) + " error-test failures, " +
+         std::to_string(st.nonlinear_iterations) + " Newton iterations, " +
+         std::to_string(st.nonlinear_conv_failures) + " Newton convergence failures, " +
+         std::to_string(st.reinits) + " re-inits\n";
+}
+
+// Adds "cvode": {...} as the last member of the summary's JSON object.
+void append_cvode_stats_json(std::string& json, const kneectl::CvodeStats& st) {
+  const std::size_t close = json.rfind('}');
+  if (close == std::string::npos) return;
+  std::size_t end = close;
+  while (end > 0 && (json[end - 1] == '\n' || json[end - 1] == ' ')) --end;
+  const auto member = [](const char* key, std::int64_t v) { return std::string("\"") + key + "\": " + std::to_string(v); };
+  const std::string obj = ",\n  \"cvode\": {" + member("steps", st.steps) + ", " + member("rhs_evals", st.rhs_evals) +
+                          ", " + member("jac_evals", st.jac_evals) + ", " + member("linear_setups", st.linear_setups) +
+                          ", " + member("error_test_failures", st.error_test_failures) + ", " +
+                          member("nonlinear_iterations", st.nonlinear_iterations) + ", " +
+                          member("nonlinear_conv_failures", st.nonlinear_conv_failures) + ", " +
+                          member("reinits", st.reinits) + "}\n";
+  json.replace(end, close - end, obj);
+}
+#endif
 
 }  // namespace
 
@@ -120,7 +156,9 @@ int main(int argc, char** argv) {
   std::optional<kneectl::CvodeStepper> cvode;
   if (scenario.integrator == kneectl::Integrator::cvode) {
     try {
-      cvode.emplace(scenario.cvode_rtol, scenario.cvode_atol);
+      const std::optional<long> max_steps =
+          scenario.cvode_max_steps == 0 ? std::nullopt : std::optional<long>(static_cast<long>(scenario.cvode_max_steps));
+      cvode.emplace(scenario.cvode_rtol, scenario.cvode_atol, max_steps);
     } catch (const std::exception& e) {
       error_line(config_path + ": simulation.cvode: " + e.what());
       return kExitConfig;
@@ -185,10 +223,16 @@ int main(int argc, char** argv) {
   } else {
     std::fputs(describe_scenario(scenario).c_str(), stderr);
     std::fputs(kneectl::format_summary_text(summary).c_str(), stderr);
+#if defined(KNEECTL_HAVE_CVODE)
+    if (cvode) std::fputs(cvode_stats_text(cvode->stats()).c_str(), stderr);
+#endif
   }
 
   if (summary_json != nullptr) {
-    const std::string json = kneectl::format_summary_json(summary, status);
+    std::string json = kneectl::format_summary_json(summary, status);
+#if defined(KNEECTL_HAVE_CVODE)
+    if (cvode) append_cvode_stats_json(json, cvode->stats());
+#endif
     const bool written = std::fwrite(json.data(), 1, json.size(), summary_json) == json.size();
     if (std::fclose(summary_json) != 0 || !written) {
       error_line("--summary-json " + summary_json_path + ": write failed");

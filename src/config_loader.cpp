@@ -66,6 +66,7 @@ constexpr std::array kKeyPaths = {
     std::string_view{"simulation.substeps"},
     std::string_view{"simulation.cvode.rtol"},
     std::string_view{"simulation.cvode.atol"},
+    std::string_view{"simulation.cvode.max_steps"},
     std::string_view{"controller.transfer"},
     std::string_view{"controller.fatigue_source"},
     std::string_view{"controller.reference.type"},
@@ -93,6 +94,8 @@ constexpr std::array kKeyPaths = {
 
 // RK4 substeps beyond this only add round-off (and unbounded run time).
 constexpr std::uint64_t kMaxSubsteps = 1'000'000;
+// simulation.cvode.max_steps: CVODE's internal-step budget per tick (a C long).
+constexpr std::uint64_t kMaxCvodeSteps = 1'000'000'000;
 // Tick counts must stay exact in a double (t_k = k / rate_hz).
 constexpr double kMaxTicks = 9007199254740992.0;  // 2^53
 // seconds · rate_hz within this relative distance of an integer is that integer
@@ -517,6 +520,7 @@ Scenario Loader::build() const {
   require_range(s.cvode_rtol > 0.0, "simulation.cvode.rtol", "a finite number > 0");
   s.cvode_atol = number_or("simulation.cvode.atol", 1e-12);
   require_range(s.cvode_atol > 0.0, "simulation.cvode.atol", "a finite number > 0");
+  s.cvode_max_steps = count_or("simulation.cvode.max_steps", 0, 1, kMaxCvodeSteps);
 
   // controller (spec §4, §5)
   ControllerConfig<double>& c = s.loop.controller;

@@ -29,6 +29,7 @@ struct Scenario {
   Integrator integrator = Integrator::rk4;
   double cvode_rtol = 1e-10;  // spec §7 default
   double cvode_atol = 1e-12;  // spec §7 default
+  std::uint64_t cvode_max_steps = 0;  // internal steps per tick (CVODE mxstep); 0 = unset, CVODE's 500
   double duration_s = 100.0;  // = loop.duration_ticks / rate_hz
   double rate_hz = 100.0;     // = loop.controller.rate_hz
 

@@ -19,3 +19,22 @@ if(KNEECTL_VALGRIND AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
     COMMAND ${KNEECTL_VALGRIND} --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect,possible
             $<TARGET_FILE:cvode_smoke>)
 endif()
+
+# knee_sim --integrator cvode end to end: forced failures exit 4 with one line,
+# statistics in the stderr summary and the summary JSON.
+if(TARGET knee_sim)
+  foreach(case too_much_accuracy max_steps statistics)
+    add_test(NAME knee_sim_cvode_${case}
+      COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
+              -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_sim_work -DCASE=${case}
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_sim_cvode.cmake)
+  endforeach()
+  if(KNEECTL_VALGRIND AND NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+    # The exit-4 path must not leak either.
+    add_test(NAME knee_sim_cvode_failure_valgrind
+      COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
+              -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_sim_work -DCASE=max_steps
+              "-DLAUNCHER=${KNEECTL_VALGRIND};--error-exitcode=1;--leak-check=full;--errors-for-leak-kinds=definite,indirect,possible"
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_sim_cvode.cmake)
+  endif()
+endif()
