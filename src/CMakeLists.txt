@@ -36,6 +36,19 @@ target_link_libraries(kneectl_cvode
   PUBLIC kneectl::core
   PRIVATE ${KNEECTL_SUNDIALS_LIBRARIES} kneectl_warnings)
 
+find_package(yaml-cpp 0.7 REQUIRED)
+
+# kneectl_sim: config loading, CSV writing and run metrics shared by knee_sim,
+# the benchmarks and the regression tests.
+add_library(kneectl_sim STATIC
+  scenario_config.cpp
+  config_loader.cpp
+  csv_writer.cpp
+  run_metrics.cpp)
+add_library(kneectl::sim ALIAS kneectl_sim)
+target_include_directories(kneectl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kneectl_sim PUBLIC kneectl::core PRIVATE yaml-cpp kneectl_warnings)
+
 # ---- kneectl_c: the C API (include/kneectl/kneectl.h), Scalar = float --------
 # The same source is cross-compiled into the firmware (firmware/CMakeLists.txt).
 add_library(kneectl_c STATIC kneectl_c.cpp)

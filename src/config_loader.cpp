@@ -6,6 +6,7 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wdangling-pointer"
 #endif
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
@@ -134,9 +135,9 @@ std::vector<std::string> children_of(std::string_view section) {
 }
 
 // Printable, bounded rendering of text taken from the input.
-std::string shown(std::string_view text) {
+std::string shown(std::string_view text, std::size_t max_shown = kMaxShown) {
   std::string out;
-  const std::size_t n = std::min(text.size(), kMaxShown);
+  const std::size_t n = std::min(text.size(), max_shown);
   for (std::size_t i = 0; i < n; ++i) {
     const auto c = static_cast<unsigned char>(text[i]);
     if (c < 0x20 || c == 0x7f || c >= 0x80) {
@@ -159,7 +160,7 @@ std::string in_quotes(std::string_view text) { return "\"" + shown(text) + "\"";
 
 std::string format_line(const std::string& file, const std::string& key_path, std::size_t line,
                         const std::string& problem, bool from_override) {
-  std::string out = shown(file);
+  std::string out = shown(file, std::numeric_limits<std::size_t>::max());
   if (from_override) {
     out += ": --set " + key_path;
   } else {
@@ -227,15 +228,20 @@ class Loader {
     std::vector<YAML::Node> docs;
     try {
       docs = YAML::LoadAll(text);
+    } catch (const YAML::DeepRecursion& e) {
+      // yaml-cpp's own guard (its message reads "bad file"); the schema needs 3 levels.
+      fail("", line_of(e.mark), "not valid YAML: nesting deeper than " + std::to_string(e.depth()) +
+                                    " levels (the schema has 3)");
     } catch (const YAML::Exception& e) {
       fail("", line_of(e.mark), "not valid YAML: " + shown(e.msg));
     }
-    if (docs.empty()) fail("", 0, "the file is empty; expected a YAML mapping with plant, controller, simulation");
+    if (docs.empty())
+      fail("", 0, "the file is empty or only comments; expected a YAML mapping with plant, controller, simulation");
     if (docs.size() > 1)
       fail("", line_of(docs[1].Mark()), "holds " + std::to_string(docs.size()) + " YAML documents; expected one");
     const YAML::Node& root = docs.front();
     if (root.IsNull())
-      fail("", 0, "the file holds no settings; expected a YAML mapping with plant, controller, simulation");
+      fail("", 0, "the file is an empty YAML document; expected a mapping with plant, controller, simulation");
     if (!root.IsMap())
       fail("", line_of(root.Mark()), "expected a mapping at the top level, got " + describe(root));
     walk(root, "");
@@ -259,7 +265,8 @@ class Loader {
       if (is_leaf(path)) {
         if (!(value.IsScalar() || value.IsNull()))
           fail(path, line_of(value.Mark()), "expected a single value, got " + describe(value));
-        values_[path] = raw_from(value, line_of(value.Mark()), false);
+        // A null value has no text of its own; yaml-cpp marks the next token.
+        values_[path] = raw_from(value, value.IsNull() ? key_line : line_of(value.Mark()), false);
       } else if (is_section(path)) {
         if (!value.IsMap())
           fail(path, line_of(value.Mark()), "expected a mapping of " + list(children_of(path)) + ", got " +

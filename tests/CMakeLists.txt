@@ -16,6 +16,7 @@ add_test(NAME package_find_package_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_test -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
 add_subdirectory(cvode)
+add_subdirectory(cli)
 add_subdirectory(capi)
 add_subdirectory(firmware)
 add_subdirectory(peer)

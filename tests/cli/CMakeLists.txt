@@ -1,0 +1,16 @@
+# knee_sim end to end (the real binary on real files) and the kneectl_sim
+# library (loader, CSV row, metrics) directly.
+kneectl_add_gtest(knee_sim_cli_tests knee_sim_cli_test.cpp process.cpp)
+add_dependencies(knee_sim_cli_tests knee_sim)
+target_compile_definitions(knee_sim_cli_tests PRIVATE
+  KNEE_SIM_PATH="$<TARGET_FILE:knee_sim>"
+  KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CLI_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work")
+if(TARGET kneectl_cvode)
+  target_compile_definitions(knee_sim_cli_tests PRIVATE KNEECTL_HAVE_CVODE=1)
+endif()
+
+kneectl_add_gtest(sim_library_tests config_loader_test.cpp run_metrics_test.cpp)
+target_link_libraries(sim_library_tests PRIVATE kneectl::sim)
+target_compile_definitions(sim_library_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
