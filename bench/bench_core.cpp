@@ -54,6 +54,28 @@ void BM_ControllerTick(benchmark::State& state) {
 BENCHMARK_TEMPLATE(BM_ControllerTick, double);
 BENCHMARK_TEMPLATE(BM_ControllerTick, float);
 
+// What the observer's substeps cost: the tick with 1, 2, 4 and 10 observer
+// substeps (spec §4 step 6 fixes 10 for the paper: the plant's substeps).
+void BM_ControllerTickObserverSubsteps(benchmark::State& state) {
+  const auto& traj = trajectory<double>();
+  auto config = kneectl::bench::paper_config<double>().controller;
+  config.observer_substeps = static_cast<std::uint32_t>(state.range(0));
+  kneectl::HybridController<double> controller(config);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    double theta = traj.theta[k];
+    benchmark::DoNotOptimize(theta);
+    const kneectl::Command<double> cmd = controller.tick(theta);
+    benchmark::DoNotOptimize(cmd);
+    if (++k == kPaperRecords) {
+      k = 0;
+      controller.reset();
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+BENCHMARK(BM_ControllerTickObserverSubsteps)->ArgName("observer_substeps")->Arg(1)->Arg(2)->Arg(4)->Arg(10);
+
 // The observer's part of the tick: 10 RK4 substeps of the 2-state muscle model.
 template <typename Scalar>
 void BM_ObserverAdvance(benchmark::State& state) {

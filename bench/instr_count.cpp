@@ -10,6 +10,8 @@
 //   rhs                 one KneePlant::derivative
 //   rk4tick             one plant tick: RK4, 10 substeps
 //   scenario            one paper scenario: 10,001 ticks, RK4 × 10, folding sink
+// `kneectl_instr scenario COUNT DURATION_S SUBSTEPS` runs another duration
+// (at 100 Hz) and RK4 substep count (plant and observer) instead.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -57,16 +59,20 @@ double run_ticks(const kneectl::bench::PaperTrajectory<Scalar>& traj, std::uint6
 }
 
 int usage() {
-  std::fputs("usage: kneectl_instr tick|tick_float|observer|rhs|rk4tick|scenario COUNT\n", stderr);
+  std::fputs("usage: kneectl_instr tick|tick_float|observer|rhs|rk4tick|scenario COUNT [DURATION_S SUBSTEPS]\n", stderr);
   return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) return usage();
+  if (argc != 3 && argc != 5) return usage();
   const char* what = argv[1];
   const std::uint64_t count = std::strtoull(argv[2], nullptr, 10);
+  const std::uint64_t duration_ticks = argc == 5 ? std::strtoull(argv[3], nullptr, 10) * 100 : kPaperTicks;
+  const auto substeps = static_cast<std::uint32_t>(argc == 5 ? std::strtoul(argv[4], nullptr, 10)
+                                                             : kneectl::bench::kPaperSubsteps);
+  if (substeps == 0 || duration_ticks == 0) return usage();
 
   // Fixed set-up, identical for every COUNT.
   auto traj = std::make_unique<kneectl::bench::PaperTrajectory<double>>();
@@ -75,7 +81,7 @@ int main(int argc, char** argv) {
   kneectl::bench::record_paper_trajectory(*traj_f);
   const auto config = kneectl::bench::paper_config<double>();
   const kneectl::KneePlant<double> plant(config.plant);
-  kneectl::ClosedLoop<double> loop(config);
+  kneectl::ClosedLoop<double> loop(kneectl::bench::paper_config<double>(duration_ticks, substeps));
 
   const std::uint64_t allocations_before = g_allocations;
   double acc = 0.0;

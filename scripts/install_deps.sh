@@ -7,8 +7,8 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  valgrind
-  python3 python3-numpy python3-scipy python3-matplotlib
+  valgrind hyperfine
+  python3 python3-numpy python3-scipy python3-matplotlib python3-yaml
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 )
 
