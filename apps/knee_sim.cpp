@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cerrno>
+#include <charconv>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -47,10 +48,12 @@ void error_line(const std::string& message) {
   std::fputs(line.c_str(), stderr);
 }
 
-struct RunOutcome {
-  kneectl::RunResult result;
-  std::string integrator_message;  // why the integrator failed, if it did
-};
+// A time as the CSV writes it (t = 0.01 s, not 0.010000).
+std::string shortest(double v) {
+  std::array<char, 32> buf{};
+  const std::to_chars_result r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
+}
 
 // One simulation with any stepper: CSV rows and metrics from the same values.
 template <typename Stepper>
@@ -213,7 +216,7 @@ int main(int argc, char** argv) {
     exit_code = kExitRun;
     error_line(config_path + ": simulation failed: the plant state is not finite at tick " +
                std::to_string(result.failed_tick) + " (t = " +
-               std::to_string(static_cast<double>(result.failed_tick) / rate) + " s)");
+               shortest(static_cast<double>(result.failed_tick) / rate) + " s)");
   } else if (result.status == kneectl::RunStatus::integrator_failed) {
     status = "integrator_failed";
     exit_code = kExitRun;

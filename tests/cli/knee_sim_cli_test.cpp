@@ -370,6 +370,10 @@ std::vector<BadCase> bad_cases() {
                {"--set controller.scheduler.fatigue_threshold", "[0, 1]"}});
   c.push_back({"set_sequence_value", paper_args({"--set", "plant.passive.d1=[1,2]"}), kConfig,
                {"--set plant.passive.d1", "single value"}});
+  c.push_back({"set_undefined_alias", paper_args({"--set", "controller.fes_pid.kp=*nowhere"}), kConfig,
+               {"--set controller.fes_pid.kp", "not a YAML scalar"}});
+  c.push_back({"set_value_too_long", paper_args({"--set", "controller.fes_pid.kp=" + repeat("9", 100000)}), kConfig,
+               {"--set controller.fes_pid.kp", "longer than"}, true});
   c.push_back({"set_section", paper_args({"--set", "plant.shank=1"}), kConfig, {"--set plant.shank", "section"}});
   c.push_back({"set_no_equals", paper_args({"--set", "controller.fes_pid.kp"}, false), kUsage, {"--set", "dotted.key=value"}});
   c.push_back({"set_empty_key", paper_args({"--set", "=3"}, false), kUsage, {"--set", "dotted.key=value"}});
@@ -613,8 +617,16 @@ TEST(KneeSimRun, NonFiniteStateExitsFourNamingTheTick) {
   // A vanishing inertia makes the robot PD diverge within a tick.
   const ProcessResult r = knee_sim({"--config", kPaper, "--set", "plant.shank.inertia_kgm2=1e-12"});
   EXPECT_EQ(r.exit_code, 4) << r.err;
-  EXPECT_NE(r.err.find("not finite at tick "), std::string::npos) << r.err;
+  const std::string marker = "not finite at tick ";
+  const std::size_t at = r.err.find(marker);
+  ASSERT_NE(at, std::string::npos) << r.err;
+  const std::size_t tick = std::stoul(r.err.substr(at + marker.size()));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // Rows up to the failing tick were written (ticks 0 … tick−1), then nothing.
   EXPECT_EQ(r.out.substr(0, r.out.find('\n')), kHeader);
+  const Csv csv = parse_csv(r.out);
+  EXPECT_EQ(csv.rows.size(), tick);
+  EXPECT_GE(tick, 1u);
 }
 
 TEST(KneeSimCli, VersionAndHelp) {
