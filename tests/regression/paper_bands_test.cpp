@@ -1,0 +1,147 @@
+// Spec §8 end to end: runs the real knee_sim binary on config/paper.yaml (and
+// its fes_only / robot_only variants), reads the CSV it writes and checks
+// every band of tests/data/paper_bands.psv, one ctest per line. The measured
+// value is in every failure message and, for passing tests, on stdout and in
+// the test's XML properties (ctest -V or --output-junit shows it).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "run_table.hpp"
+
+namespace kneectl::regression {
+namespace {
+
+constexpr const char* kSpecHeader =
+    "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
+    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage";
+constexpr std::size_t kPaperRows = 10001;  // ticks 0 … 10000 (spec §6, §8)
+
+struct CachedRun {
+  SimRun sim;
+  Table table;
+  std::string parse_error;
+};
+
+// One knee_sim run per scenario and process (each run takes ~50 ms).
+const CachedRun& scenario_run(const std::string& scenario) {
+  static std::map<std::string, CachedRun> cache;
+  auto it = cache.find(scenario);
+  if (it != cache.end()) return it->second;
+  CachedRun r;
+  r.sim = run_knee_sim(scenario);
+  try {
+    r.table = parse_csv(r.sim.stdout_text, "knee_sim stdout (" + scenario + ")");
+  } catch (const std::exception& e) {
+    r.parse_error = e.what();
+  }
+  return cache.emplace(scenario, std::move(r)).first->second;
+}
+
+std::string fmt(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+// ---- the runs themselves ---------------------------------------------------------
+
+class ScenarioRun : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ScenarioRun, ExitsZeroWithSpecHeaderAndAllRows) {
+  const CachedRun& r = scenario_run(GetParam());
+  ASSERT_EQ(r.sim.exit_code, 0) << r.sim.command << "\nstderr:\n" << r.sim.stderr_text;
+  ASSERT_TRUE(r.parse_error.empty()) << r.parse_error;
+  const std::string header_line = r.sim.stdout_text.substr(0, r.sim.stdout_text.find('\n'));
+  EXPECT_EQ(header_line, kSpecHeader);
+  EXPECT_EQ(r.table.rows(), kPaperRows);
+  for (std::size_t c = 0; c < r.table.header.size(); ++c)
+    for (std::size_t row = 0; row < r.table.rows(); ++row)
+      ASSERT_TRUE(std::isfinite(r.table.values[c][row]))
+          << "column " << r.table.header[c] << " row " << row << ": '" << r.table.text[c][row] << "'";
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, ScenarioRun, ::testing::Values("paper", "fes_only", "robot_only"),
+                         [](const ::testing::TestParamInfo<std::string>& p) { return p.param; });
+
+// ---- one test per band line -------------------------------------------------------
+
+class Spec8Band : public ::testing::TestWithParam<Band> {};
+
+TEST_P(Spec8Band, Holds) {
+  const Band& band = GetParam();
+  const CachedRun& r = scenario_run(band.scenario);
+  ASSERT_EQ(r.sim.exit_code, 0) << r.sim.command << "\nstderr:\n" << r.sim.stderr_text;
+  ASSERT_TRUE(r.parse_error.empty()) << r.parse_error;
+  const Figure f = metric(r.table, band.id);
+  const std::string unit = band.unit == "-" ? "" : " " + band.unit;
+  const std::string line = band.scenario + " " + band.id + " = " + fmt(f.value) + unit +
+                           (f.note.empty() ? "" : " (" + f.note + ")") + "; band " + band.describe() +
+                           "; paper " + band.paper;
+  RecordProperty("measured", fmt(f.value));
+  RecordProperty("band", band.describe());
+  std::printf("%s\n", line.c_str());
+  if (band.reported_only()) {
+    // No band: the figure must exist and be finite; its value is the report.
+    EXPECT_TRUE(std::isfinite(f.value)) << line;
+    return;
+  }
+  if (band.exact()) {
+    // "exactly": the CSV writes t_s = k / 100 in shortest round-trip form, so
+    // the tick of the switch is compared without tolerance.
+    EXPECT_EQ(f.value, band.low) << line;
+  } else {
+    EXPECT_TRUE(band.contains(f.value)) << line;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Bands, Spec8Band, ::testing::ValuesIn(read_bands(bands_path())),
+                         [](const ::testing::TestParamInfo<Band>& p) { return p.param.scenario + "_" + p.param.id; });
+
+// ---- the band file itself ---------------------------------------------------------
+
+// Pins the spec8 lines of the band file to spec.md §8 as printed, so the band
+// file cannot be widened (or a figure dropped) without this test failing too.
+TEST(BandFile, Spec8LinesAreExactlyTheSpecBands) {
+  constexpr double inf = INFINITY;
+  using Key = std::tuple<std::string, std::string, double, double>;  // scenario, id, low, high
+  const std::set<Key> spec8 = {
+      {"paper", "rms_error_deg", -inf, 1.0},
+      {"paper", "fatigue_min_from_30s", 0.93, 0.975},
+      {"paper", "fatigue_max_from_30s", 0.93, 0.975},
+      {"paper", "first_fes_to_motor_s", 25.0, 30.0},
+      {"paper", "motor_to_fes_count", 3.0, 3.0},
+      {"paper", "motor_to_fes_1_s", 30.0, 30.0},
+      {"paper", "motor_to_fes_2_s", 60.0, 60.0},
+      {"paper", "motor_to_fes_3_s", 90.0, 90.0},
+      {"paper", "stage2_fes_to_motor_s", 40.0, 40.0},
+      {"paper", "stage3_fes_to_motor_s", 69.0, 73.0},
+      {"fes_only", "fatigue_end", 0.87, 0.93},
+      {"paper", "max_error_from_5s_deg", -inf, inf},
+  };
+  std::set<Key> in_file;
+  for (const Band& b : read_bands(bands_path()))
+    if (b.source == "spec8") in_file.insert({b.scenario, b.id, b.low, b.high});
+  EXPECT_EQ(in_file, spec8) << "tests/data/paper_bands.psv no longer matches spec.md section 8";
+}
+
+// The project's own robot_only bound: tighter than the paper's PDT figure.
+TEST(BandFile, RobotOnlyBoundIsStated) {
+  bool found = false;
+  for (const Band& b : read_bands(bands_path())) {
+    if (b.scenario == "robot_only" && b.id == "rms_error_deg") {
+      found = true;
+      EXPECT_LE(b.high, 0.5) << "robot_only must hold the knee well under the paper's 0.79 deg";
+    }
+  }
+  EXPECT_TRUE(found);
+}
+
+}  // namespace
+}  // namespace kneectl::regression
