@@ -83,15 +83,14 @@ def plot_fig5(axes, run, args):
     ax_angle.set_title("Figure 5: knee angle and reference (top), tracking error (bottom)")
     ax_angle.legend(loc="lower right", fontsize=8)
 
-    ax_err.plot(t, run["error_deg"], color="tab:red", lw=1.0, label=r"error $e = r - \theta$")
+    rms = float(np.sqrt(np.mean(run["error_deg"] ** 2)))
+    ax_err.plot(t, run["error_deg"], color="tab:red", lw=1.0,
+                label=rf"error $e = r - \theta$ (RMS {rms:.3f} deg; paper 0.79 deg)")
     ax_err.axhline(0.0, color="k", lw=0.5)
     mark_stages(ax_err, t[-1], args.dwell_s, args.period_s, label=False)
-    rms = float(np.sqrt(np.mean(run["error_deg"] ** 2)))
-    ax_err.text(0.01, 0.95, f"RMS {rms:.3f} deg (paper 0.79 deg)", transform=ax_err.transAxes,
-                va="top", fontsize=8)
     ax_err.set_ylabel("error (deg)")
     ax_err.set_xlabel("time (s)")
-    ax_err.legend(loc="lower right", fontsize=8)
+    ax_err.legend(loc="upper center", fontsize=8)  # t = 40-55 s: motor phase, error ~0
 
 
 def plot_fig6(axes, run, args):
@@ -116,14 +115,13 @@ def plot_fig6(axes, run, args):
 
 def plot_fig7(ax, fes_run, pdt_run, args):
     t = fes_run["t_s"]
-    ax.plot(t, fes_run["fatigue"], color="tab:red", lw=1.4, label=r"FES only: $\mu$")
+    ax.plot(t, fes_run["fatigue"], color="tab:red", lw=1.4,
+            label=rf"FES only: $\mu$ ({fes_run['fatigue'][-1]:.4f} at {t[-1]:g} s; paper about 0.92)")
     if pdt_run is not None:
         ax.plot(pdt_run["t_s"], pdt_run["fatigue"], color="tab:green", lw=1.0, ls="--",
                 label=r"PDT (paper scenario): $\mu$")
     ax.axhline(args.threshold, color="tab:orange", lw=1.0, label=rf"threshold $\mu_{{th}}$ = {args.threshold:g}")
     mark_stages(ax, t[-1], args.dwell_s, args.period_s)
-    ax.text(0.99, 0.95, f"FES only, mu at {t[-1]:g} s: {fes_run['fatigue'][-1]:.4f} (paper about 0.92)",
-            transform=ax.transAxes, ha="right", va="top", fontsize=8)
     ax.set_ylabel(r"fatigue $\mu$ (-)")
     ax.set_xlabel("time (s)")
     ax.set_title("Figure 7: muscle fatigue with FES only")
