@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 #include <string>
@@ -103,6 +104,64 @@ TEST_P(Spec8Band, Holds) {
 
 INSTANTIATE_TEST_SUITE_P(Bands, Spec8Band, ::testing::ValuesIn(read_bands(bands_path())),
                          [](const ::testing::TestParamInfo<Band>& p) { return p.param.scenario + "_" + p.param.id; });
+
+// ---- knee_sim's own summary agrees with its CSV -------------------------------------
+
+// Value after `"key": ` in knee_sim's --summary-json output (NaN if absent).
+double json_number(const std::string& json, const std::string& key) {
+  const std::string needle = "\"" + key + "\": ";
+  const std::size_t at = json.find(needle);
+  if (at == std::string::npos) return NAN;
+  return std::strtod(json.c_str() + at + needle.size(), nullptr);
+}
+
+// The summary a user reads (stderr / --summary-json, from kneectl_sim's
+// RunMetrics) must say what the CSV says: RMS, fatigue window and every switch.
+TEST(PaperSummaryJson, AgreesWithFiguresFromTheCsv) {
+  const std::string json_path = ::testing::TempDir() + "kneectl_regression_summary.json";
+  const SimRun sim = run_knee_sim("paper", "--summary-json '" + json_path + "'");
+  ASSERT_EQ(sim.exit_code, 0) << sim.command << "\nstderr:\n" << sim.stderr_text;
+  const Table table = parse_csv(sim.stdout_text, "knee_sim stdout");
+  std::FILE* f = std::fopen(json_path.c_str(), "rb");
+  ASSERT_NE(f, nullptr) << "knee_sim did not write " << json_path;
+  std::string json;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) json.append(buf, n);
+  std::fclose(f);
+  std::remove(json_path.c_str());
+
+  const double rel = 1e-12;  // same doubles, summed in the same order or not
+  const double rms = metric(table, "rms_error_deg").value;
+  EXPECT_NEAR(json_number(json, "rms_error_deg"), rms, rel * rms) << json;
+  EXPECT_EQ(json_number(json, "fatigue_min_in_window"), metric(table, "fatigue_min_from_30s").value) << json;
+  EXPECT_EQ(json_number(json, "fatigue_max_in_window"), metric(table, "fatigue_max_from_30s").value) << json;
+  EXPECT_EQ(json_number(json, "max_abs_error_after_ramp_deg"), metric(table, "max_error_from_5s_deg").value)
+      << "knee_sim's ramp end should be the paper's 5 s\n" << json;
+
+  std::vector<double> csv_switch_ticks;
+  const std::vector<double>& mode = table.col("mode");
+  for (std::size_t r = 1; r < mode.size(); ++r)
+    if (mode[r] != mode[r - 1]) csv_switch_ticks.push_back(static_cast<double>(r));
+  std::vector<double> json_switch_ticks;
+  for (std::size_t at = json.find("\"tick\": "); at != std::string::npos; at = json.find("\"tick\": ", at + 1))
+    json_switch_ticks.push_back(std::strtod(json.c_str() + at + 8, nullptr));
+  EXPECT_EQ(json_switch_ticks, csv_switch_ticks) << json;
+}
+
+// spec §8 also lists the reference run's mode changes as tick indices. This
+// is tighter than the bands (it pins the first switch to one tick); it fails
+// together with the answer-file test when behaviour changes on purpose.
+TEST(PaperReferenceRun, ModeChangesAtTheSpecTicks) {
+  const CachedRun& r = scenario_run("paper");
+  ASSERT_EQ(r.sim.exit_code, 0) << r.sim.command << "\nstderr:\n" << r.sim.stderr_text;
+  ASSERT_TRUE(r.parse_error.empty()) << r.parse_error;
+  std::vector<std::size_t> ticks;
+  const std::vector<double>& mode = r.table.col("mode");
+  for (std::size_t k = 1; k < mode.size(); ++k)
+    if (mode[k] != mode[k - 1]) ticks.push_back(k);
+  EXPECT_EQ(ticks, (std::vector<std::size_t>{2762, 3000, 4000, 6000, 7000, 9000, 10000}));
+}
 
 // ---- the band file itself ---------------------------------------------------------
 

@@ -112,12 +112,13 @@ Table parse_csv(const std::string& csv_text, const std::string& what) {
 
 Table read_csv_file(const std::string& path) { return parse_csv(read_file(path), path); }
 
-SimRun run_knee_sim(const std::string& scenario) {
+SimRun run_knee_sim(const std::string& scenario, const std::string& extra_args) {
   SimRun run;
   const std::string err_path =
       std::filesystem::temp_directory_path().string() + "/kneectl_regression_" + scenario + "_" + std::to_string(::getpid()) + ".err";
   run.command = shell_quote(KNEECTL_KNEE_SIM) + " --config " + shell_quote(KNEECTL_SOURCE_DIR "/config/paper.yaml");
   if (scenario != "paper") run.command += " --set controller.scheduler.type=" + scenario;
+  if (!extra_args.empty()) run.command += " " + extra_args;
   const std::string full = run.command + " 2>" + shell_quote(err_path);
   std::FILE* pipe = ::popen(full.c_str(), "r");
   if (pipe == nullptr) throw std::runtime_error("popen failed for: " + run.command);

@@ -43,8 +43,9 @@ struct SimRun {
 };
 
 // Runs KNEECTL_KNEE_SIM --config KNEECTL_SOURCE_DIR/config/paper.yaml, with
-// --set controller.scheduler.type=<scenario> unless scenario is "paper".
-[[nodiscard]] SimRun run_knee_sim(const std::string& scenario);
+// --set controller.scheduler.type=<scenario> unless scenario is "paper",
+// then `extra_args` (appended as given; the caller quotes them).
+[[nodiscard]] SimRun run_knee_sim(const std::string& scenario, const std::string& extra_args = "");
 
 // One line of tests/data/paper_bands.psv.
 struct Band {
