@@ -1,16 +1,7 @@
 #include "config_loader.hpp"
 
-// yaml-cpp 0.7's node/impl.h trips GCC 12's -Wdangling-pointer (a false
-// positive in the library, not here); /usr/include is not passed as -isystem.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wdangling-pointer"
-#endif
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 #include <algorithm>
 #include <array>
@@ -252,9 +243,11 @@ class Loader {
   // the schema whatever the document's size, depth or aliases.
   void walk(const YAML::Node& map, const std::string& prefix) {
     std::map<std::string, std::size_t> seen;  // key -> line
-    for (YAML::const_iterator it = map.begin(); it != map.end(); ++it) {
-      const YAML::Node& key = it->first;
-      const YAML::Node& value = it->second;
+    // yaml-cpp's iterators yield their pair by value (operator-> returns a
+    // proxy), so the pair and its nodes are copied, never bound by reference.
+    for (const auto entry : map) {
+      const YAML::Node key = entry.first;
+      const YAML::Node value = entry.second;
       const std::size_t key_line = line_of(key.Mark());
       if (!key.IsScalar())
         fail(prefix, key_line, "expected a key name, got " + describe(key) + " as a key");
