@@ -14,13 +14,18 @@ option(KNEECTL_BUILD_BENCH "Build the Google Benchmark programs" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS OFF)  # -std=c++20: also keeps FP contraction off, so results do not depend on FMA
+set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
+
+# g++ contracts a*b+c into FMA in C++ whatever -std says, and which products
+# fuse depends on inlining; turning it off keeps the project's own results
+# (answer files, switch ticks) the same on machines and flags with FMA.
+add_compile_options(-ffp-contract=off)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
