@@ -49,7 +49,7 @@ controller:
   fatigue_source: observer     # spec §4 step 6, §9.6: the scheduler reads the controller's estimate
   reference:
     type: sine                 # spec §4: offset + amplitude sin(2 pi f t)
-    offset_deg: 40             # scenario choice: mid-range of the paper's 0-60 deg
+    offset_deg: 40             # scenario choice: mid-range of the paper's 0-60 deg (so t = 0 is a 40 deg step)
     amplitude_deg: 20          # scenario choice: swings 20-60 deg
     frequency_hz: 0.05         # scenario choice: 20 s period, slow enough for the FES loop
   robot_pid:

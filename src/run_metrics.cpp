@@ -74,17 +74,23 @@ std::string fixed(double v, int decimals) {
 }  // namespace
 
 std::string format_summary_text(const RunSummary& s) {
+  // Labels padded to one column so the figures line up.
+  const auto line = [](std::string label, const std::string& value) {
+    constexpr std::size_t width = 30;
+    if (label.size() < width) label.resize(width, ' ');
+    return "  " + label + value + "\n";
+  };
   std::string out;
   out += "knee_sim summary: " + std::to_string(s.rows) + " rows, t = 0 .. " + number(s.t_end_s) + " s\n";
-  out += "  RMS error                 " + fixed(s.rms_error_deg, 4) + " deg\n";
-  out += "  max |error|               " + fixed(s.max_abs_error_deg, 4) + " deg at t = " +
-         fixed(s.max_abs_error_t_s, 2) + " s\n";
-  out += "  max |error| for t >= " + fixed(s.ramp_end_s, 2) + " s " + fixed(s.max_abs_error_after_ramp_deg, 4) +
-         " deg at t = " + fixed(s.max_abs_error_after_ramp_t_s, 2) + " s\n";
-  out += "  fatigue for t >= " + fixed(s.fatigue_window_start_s, 0) + " s     min " +
-         fixed(s.fatigue_min_in_window, 4) + ", max " + fixed(s.fatigue_max_in_window, 4) + "\n";
-  out += "  fatigue at the end        " + fixed(s.fatigue_end, 4) + "\n";
-  out += "  mode switches             " + std::to_string(s.switches.size()) + "\n";
+  out += line("RMS error", fixed(s.rms_error_deg, 4) + " deg");
+  out += line("max |error|", fixed(s.max_abs_error_deg, 4) + " deg at t = " + fixed(s.max_abs_error_t_s, 2) + " s");
+  out += line("max |error| for t >= " + fixed(s.ramp_end_s, 2) + " s",
+              fixed(s.max_abs_error_after_ramp_deg, 4) + " deg at t = " + fixed(s.max_abs_error_after_ramp_t_s, 2) +
+                  " s");
+  out += line("fatigue for t >= " + fixed(s.fatigue_window_start_s, 0) + " s",
+              "min " + fixed(s.fatigue_min_in_window, 4) + ", max " + fixed(s.fatigue_max_in_window, 4));
+  out += line("fatigue at the end", fixed(s.fatigue_end, 4));
+  out += line("mode switches", std::to_string(s.switches.size()));
   for (const ModeSwitch& m : s.switches)
     out += "    tick " + std::to_string(m.tick) + "  t = " + fixed(m.t_s, 2) + " s  " + direction_name(m) + "\n";
   return out;
