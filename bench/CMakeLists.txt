@@ -24,3 +24,18 @@ endif()
 # N times, so (count(2N) - count(N)) / N is the cost of one without start-up.
 add_executable(kneectl_instr instr_count.cpp bench_support.hpp)
 target_link_libraries(kneectl_instr PRIVATE kneectl::core kneectl_warnings)
+
+# With tests on too: one smoke test that every benchmark program starts and
+# runs each (non-scaling) benchmark once. It checks nothing about speed
+# (performance is measured by scripts/bench.sh, never asserted in tests).
+if(KNEECTL_BUILD_TESTS)
+  foreach(_kneectl_bench IN ITEMS kneectl_bench_core kneectl_bench_cvode kneectl_bench_csv)
+    if(TARGET ${_kneectl_bench})
+      add_test(NAME ${_kneectl_bench}_smoke
+        COMMAND ${_kneectl_bench} --benchmark_min_time=0 --benchmark_filter=^BM_)
+      set_tests_properties(${_kneectl_bench}_smoke PROPERTIES LABELS bench)
+    endif()
+  endforeach()
+  add_test(NAME kneectl_instr_smoke COMMAND kneectl_instr tick 100)
+  set_tests_properties(kneectl_instr_smoke PROPERTIES LABELS bench PASS_REGULAR_EXPRESSION "allocations 0 ")
+endif()
