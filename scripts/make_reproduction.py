@@ -37,6 +37,7 @@ DOC = os.path.join(REPO, "docs", "reproduction.md")
 FIG_DIR = os.path.join(REPO, "docs", "figures")
 CONFIG = "config/paper.yaml"
 SCENARIOS = ("paper", "fes_only", "robot_only")
+INTEGRATORS = ("rk4", "cvode")  # the default, and the reference integrator (spec §6)
 FIGURES = (  # (file under docs/figures, --figure, needs the fes_only run)
     ("fig5_knee_angle_error.png", "5", False),
     ("fig6_fatigue_switch.png", "6", False),
@@ -188,31 +189,38 @@ def find_knee_sim(arg):
     return max(candidates, key=os.path.getmtime)
 
 
-def knee_sim_args(scenario):
+def knee_sim_args(scenario, integrator="rk4"):
     args = ["--config", CONFIG]
     if scenario != "paper":
         args += ["--set", f"controller.scheduler.type={scenario}"]
+    if integrator != "rk4":
+        args += ["--integrator", integrator]
     return args
 
 
 def run_scenarios(knee_sim, work_dir):
-    runs, paths = {}, {}
-    for scenario in SCENARIOS:
-        path = os.path.join(work_dir, f"{scenario}.csv")
-        with open(path, "wb") as out:
-            proc = subprocess.run([knee_sim] + knee_sim_args(scenario), cwd=REPO, stdout=out,
-                                  stderr=subprocess.PIPE, check=False)
-        if proc.returncode != 0:
-            raise SystemExit(f"make_reproduction.py: knee_sim {' '.join(knee_sim_args(scenario))} exited "
-                             f"{proc.returncode}:\n{proc.stderr.decode(errors='replace')}")
-        runs[scenario] = plot_run.load_run(path)
-        paths[scenario] = path
-    return runs, paths
+    """Every scenario with the default rk4 (runs, paths) and with cvode (cvode_runs)."""
+    runs, paths, cvode_runs = {}, {}, {}
+    for integrator in INTEGRATORS:
+        for scenario in SCENARIOS:
+            path = os.path.join(work_dir, f"{scenario}_{integrator}.csv")
+            argv = knee_sim_args(scenario, integrator)
+            with open(path, "wb") as out:
+                proc = subprocess.run([knee_sim] + argv, cwd=REPO, stdout=out, stderr=subprocess.PIPE, check=False)
+            if proc.returncode != 0:
+                raise SystemExit(f"make_reproduction.py: knee_sim {' '.join(argv)} exited "
+                                 f"{proc.returncode}:\n{proc.stderr.decode(errors='replace')}")
+            if integrator == "rk4":
+                runs[scenario] = plot_run.load_run(path)
+                paths[scenario] = path
+            else:
+                cvode_runs[scenario] = plot_run.load_run(path)
+    return runs, paths, cvode_runs
 
 
 # ---- document --------------------------------------------------------------------
 
-def render(runs, bands):
+def render(runs, cvode_runs, bands):
     scen_label = {"paper": "PDT", "fes_only": "fes_only", "robot_only": "robot_only"}
     out = []
     w = out.append
@@ -236,21 +244,27 @@ def render(runs, bands):
         w(f"knee_sim {' '.join(knee_sim_args(s))} > {s}.csv")
     w("```")
     w("")
+    w("The default integrator is RK4 with 10 substeps per tick; each run is repeated with")
+    w("`--integrator cvode` (SUNDIALS BDF, rtol 1e-10, atol 1e-12), the reference integrator of")
+    w("spec §6, and must meet the same bands (the cvode columns; the regression suite asserts both).")
+    w("Figures and the switch list below are from the rk4 runs.")
+    w("")
     w("## Spec §8 figures")
     w("")
-    w("| figure | run | paper | band (spec §8) | kneectl | result |")
-    w("|---|---|---|---|---|---|")
+    w("| figure | run | paper | band (spec §8) | kneectl (rk4) | result | cvode | result |")
+    w("|---|---|---|---|---|---|---|---|")
     results = []
     for b in bands:
         if b["source"] != "spec8":
             continue
         value, note = metric(runs[b["scenario"]], b["id"])
-        v = verdict(b, value)
-        results.append(v)
+        cv_value, _ = metric(cvode_runs[b["scenario"]], b["id"])
+        v, cv = verdict(b, value), verdict(b, cv_value)
+        results += [v, cv]
         shown = value_text(b, value) + (f" ({note})" if note and b["id"] in ("max_error_from_5s_deg",
                                                                              "motor_to_fes_count") else "")
         w(f"| {b['figure'].replace('->', '→')} | {scen_label[b['scenario']]} | {paper_text(b)} | {band_text(b)} "
-          f"| {shown} | {v} |")
+          f"| {shown} | {v} | {value_text(b, cv_value)} | {cv} |")
     w("")
     w("## Project bounds beyond §8")
     w("")
@@ -259,19 +273,21 @@ def render(runs, bands):
     w("PDT run (0.79° RMS) because the motor loop has no activation lag and no saturation, and")
     w("must never stimulate, so μ stays exactly 1.")
     w("")
-    w("| figure | run | bound | kneectl | result |")
-    w("|---|---|---|---|---|")
+    w("| figure | run | bound | kneectl (rk4) | result | cvode | result |")
+    w("|---|---|---|---|---|---|---|")
     for b in bands:
         if b["source"] != "project":
             continue
         value, _ = metric(runs[b["scenario"]], b["id"])
-        v = verdict(b, value)
-        results.append(v)
+        cv_value, _ = metric(cvode_runs[b["scenario"]], b["id"])
+        v, cv = verdict(b, value), verdict(b, cv_value)
+        results += [v, cv]
         w(f"| {b['figure'].replace('->', '→')} | {scen_label[b['scenario']]} | {band_text(b)} "
-          f"| {value_text(b, value)} | {v} |")
+          f"| {value_text(b, value)} | {v} | {value_text(b, cv_value)} | {cv} |")
     w("")
     failed = sum(1 for r in results if "FAIL" in r)
-    w(f"**{len(results) - failed} of {len(results)} rows pass or are reported; {failed} fail.**")
+    w(f"**{len(results) - failed} of {len(results)} checks (rows × integrators) pass or are reported; "
+      f"{failed} fail.**")
     w("")
 
     paper = runs["paper"]
@@ -378,8 +394,8 @@ def main():
     knee_sim = find_knee_sim(args.knee_sim)
     bands = read_bands()
     with tempfile.TemporaryDirectory(prefix="kneectl_repro_") as work:
-        runs, paths = run_scenarios(knee_sim, work)
-        text, failed = render(runs, bands)
+        runs, paths, cvode_runs = run_scenarios(knee_sim, work)
+        text, failed = render(runs, cvode_runs, bands)
         if args.check:
             try:
                 with open(DOC, encoding="utf-8") as f:

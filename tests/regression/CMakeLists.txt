@@ -18,6 +18,9 @@ foreach(_t IN ITEMS kneectl_paper_bands_test kneectl_paper_answer_test)
   target_link_libraries(${_t} PRIVATE kneectl_regression_support)
   target_compile_definitions(${_t} PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+if(TARGET kneectl_cvode)  # knee_sim was built with --integrator cvode
+  target_compile_definitions(kneectl_paper_bands_test PRIVATE KNEECTL_TEST_CVODE=1)
+endif()
 
 # The plot script on fresh paper and fes_only CSVs. Debian's python3-matplotlib
 # serves /usr/bin/python3, which need not be the first python3 on PATH.

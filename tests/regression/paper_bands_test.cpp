@@ -30,19 +30,20 @@ struct CachedRun {
   std::string parse_error;
 };
 
-// One knee_sim run per scenario and process (each run takes ~50 ms).
-const CachedRun& scenario_run(const std::string& scenario) {
+// One knee_sim run per (scenario, integrator) and process (~50 ms with rk4).
+const CachedRun& scenario_run(const std::string& scenario, const std::string& integrator = "rk4") {
   static std::map<std::string, CachedRun> cache;
-  auto it = cache.find(scenario);
+  const std::string key = scenario + "/" + integrator;
+  auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   CachedRun r;
-  r.sim = run_knee_sim(scenario);
+  r.sim = run_knee_sim(scenario, integrator == "rk4" ? "" : "--integrator " + integrator);
   try {
-    r.table = parse_csv(r.sim.stdout_text, "knee_sim stdout (" + scenario + ")");
+    r.table = parse_csv(r.sim.stdout_text, "knee_sim stdout (" + key + ")");
   } catch (const std::exception& e) {
     r.parse_error = e.what();
   }
-  return cache.emplace(scenario, std::move(r)).first->second;
+  return cache.emplace(key, std::move(r)).first->second;
 }
 
 std::string fmt(double v) {
@@ -75,18 +76,17 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, ScenarioRun, ::testing::Values("paper", "fes
 
 class Spec8Band : public ::testing::TestWithParam<Band> {};
 
-TEST_P(Spec8Band, Holds) {
-  const Band& band = GetParam();
-  const CachedRun& r = scenario_run(band.scenario);
+void check_band(const Band& band, const std::string& integrator) {
+  const CachedRun& r = scenario_run(band.scenario, integrator);
   ASSERT_EQ(r.sim.exit_code, 0) << r.sim.command << "\nstderr:\n" << r.sim.stderr_text;
   ASSERT_TRUE(r.parse_error.empty()) << r.parse_error;
   const Figure f = metric(r.table, band.id);
   const std::string unit = band.unit == "-" ? "" : " " + band.unit;
-  const std::string line = band.scenario + " " + band.id + " = " + fmt(f.value) + unit +
+  const std::string line = band.scenario + " (" + integrator + ") " + band.id + " = " + fmt(f.value) + unit +
                            (f.note.empty() ? "" : " (" + f.note + ")") + "; band " + band.describe() +
                            "; paper " + band.paper;
-  RecordProperty("measured", fmt(f.value));
-  RecordProperty("band", band.describe());
+  ::testing::Test::RecordProperty("measured", fmt(f.value));
+  ::testing::Test::RecordProperty("band", band.describe());
   std::printf("%s\n", line.c_str());
   if (band.reported_only()) {
     // No band: the figure must exist and be finite; its value is the report.
@@ -102,8 +102,19 @@ TEST_P(Spec8Band, Holds) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Bands, Spec8Band, ::testing::ValuesIn(read_bands(bands_path())),
-                         [](const ::testing::TestParamInfo<Band>& p) { return p.param.scenario + "_" + p.param.id; });
+std::string band_test_name(const ::testing::TestParamInfo<Band>& p) { return p.param.scenario + "_" + p.param.id; }
+
+// The default integrator (rk4, 10 substeps), as config/paper.yaml runs.
+TEST_P(Spec8Band, Holds) { check_band(GetParam(), "rk4"); }
+INSTANTIATE_TEST_SUITE_P(Bands, Spec8Band, ::testing::ValuesIn(read_bands(bands_path())), band_test_name);
+
+#if defined(KNEECTL_TEST_CVODE)
+// The same bands with knee_sim --integrator cvode (spec §6: the reference
+// integrator must tell the same story).
+class Spec8BandCvode : public ::testing::TestWithParam<Band> {};
+TEST_P(Spec8BandCvode, Holds) { check_band(GetParam(), "cvode"); }
+INSTANTIATE_TEST_SUITE_P(BandsCvode, Spec8BandCvode, ::testing::ValuesIn(read_bands(bands_path())), band_test_name);
+#endif
 
 // ---- knee_sim's own summary agrees with its CSV -------------------------------------
 
