@@ -139,6 +139,10 @@ struct CvodeStepper::Impl {
     const auto* impl = static_cast<const Impl*>(user_data);
     const Eigen::Map<const PlantState<double>> x(N_VGetArrayPointer(y));
     Eigen::Map<PlantState<double>> dx(N_VGetArrayPointer(ydot));
+    if (impl->plant == nullptr) {  // the priming solve at construction: dx/dt = 0
+      dx.setZero();
+      return 0;
+    }
     dx = impl->plant->derivative(x, impl->input);
     // A positive return is "recoverable": CVODE retries with a smaller step.
     return dx.allFinite() ? 0 : 1;
@@ -150,6 +154,10 @@ struct CvodeStepper::Impl {
     const Eigen::Map<const PlantState<double>> x(N_VGetArrayPointer(y));
     // SUNDenseMatrix stores its M×N entries column-major, as Eigen does.
     Eigen::Map<PlantJacobian<double>> j(SUNDenseMatrix_Data(jac));
+    if (impl->plant == nullptr) {  // the priming solve at construction
+      j.setZero();
+      return 0;
+    }
     j = impl->plant->jacobian(x, impl->input);
     return j.allFinite() ? 0 : 1;
   }
@@ -192,6 +200,8 @@ CvodeStepper::CvodeStepper(double rtol, double atol, std::optional<long> max_ste
     throw CvodeError("CVODE set-up failed: rtol must be a finite number >= 0, got " + format_seconds(rtol));
   if (!(std::isfinite(atol) && atol >= 0.0))
     throw CvodeError("CVODE set-up failed: atol must be a finite number >= 0, got " + format_seconds(atol));
+  if (rtol == 0.0 && atol == 0.0)
+    throw CvodeError("CVODE set-up failed: rtol and atol cannot both be 0 (no error weight would be finite)");
   if (max_steps && *max_steps < 1)
     throw CvodeError("CVODE set-up failed: max_steps must be >= 1, got " + std::to_string(*max_steps));
   Impl& s = *impl_;
@@ -206,14 +216,12 @@ CvodeStepper::CvodeStepper(double rtol, double atol, std::optional<long> max_ste
   s.ctx.reset(raw_ctx);
 
 #if SUNDIALS_VERSION_MAJOR >= 7
-  // Route errors into our buffer instead of the default stderr logger.
+  // Route errors into our buffer: replacing the default handler
+  // (SUNLogErrHandlerFn, which prints through the SUNLogger) keeps CVODE's
+  // failures off stderr. CVODE 7 sends warnings straight to the SUNLogger,
+  // so a logging-enabled SUNDIALS 7 build may still print those.
   check_flag("SUNContext_ClearErrHandlers", SUNContext_ClearErrHandlers(s.ctx.get()));
   check_flag("SUNContext_PushErrHandler", SUNContext_PushErrHandler(s.ctx.get(), Impl::record_error, impl_.get()));
-  SUNLogger logger = nullptr;
-  if (SUNContext_GetLogger(s.ctx.get(), &logger) == 0 && logger != nullptr) {
-    static_cast<void>(SUNLogger_SetErrorFilename(logger, ""));
-    static_cast<void>(SUNLogger_SetWarningFilename(logger, ""));
-  }
 #endif
 
   s.y.reset(N_VNew_Serial(state_size, s.ctx.get()));
@@ -226,7 +234,6 @@ CvodeStepper::CvodeStepper(double rtol, double atol, std::optional<long> max_ste
   check_flag("CVodeSetErrHandlerFn", CVodeSetErrHandlerFn(s.mem.get(), Impl::record_error, impl_.get()));
 #endif
   check_flag("CVodeInit", CVodeInit(s.mem.get(), Impl::plant_rhs, 0.0, s.y.get()));
-  check_flag("CVodeSStolerances", CVodeSStolerances(s.mem.get(), rtol, atol));
   check_flag("CVodeSetUserData", CVodeSetUserData(s.mem.get(), impl_.get()));
 
   s.jac_matrix.reset(SUNDenseMatrix(state_size, state_size, s.ctx.get()));
@@ -235,6 +242,26 @@ CvodeStepper::CvodeStepper(double rtol, double atol, std::optional<long> max_ste
   if (!s.linear_solver) throw CvodeError("CVODE set-up failed: SUNLinSol_Dense");
   check_flag("CVodeSetLinearSolver", CVodeSetLinearSolver(s.mem.get(), s.linear_solver.get(), s.jac_matrix.get()));
   check_flag("CVodeSetJacFn", CVodeSetJacFn(s.mem.get(), Impl::plant_jacobian));
+
+  // Priming solve: CVODE's first CVode() call allocates the linear solver's
+  // saved Jacobian (cvLsInitialize clones the matrix once). Doing it here, on
+  // dx/dt = 0 from y = 1 with benign tolerances, keeps every allocation at
+  // configuration time, so advance() never allocates
+  // (tests/cvode/cvode_no_alloc.cpp). CVodeReInit in advance() discards this
+  // history; the statistics never include it. The caller's tolerances and
+  // step budget are set afterwards, so absurd ones fail in advance(), where
+  // CVODE judges them, not here.
+  constexpr double priming_tolerance = 1e-6;
+  check_flag("CVodeSStolerances", CVodeSStolerances(s.mem.get(), priming_tolerance, priming_tolerance));
+  N_VConst(1.0, s.y.get());
+  check_flag("CVodeReInit", CVodeReInit(s.mem.get(), 0.0, s.y.get()));
+  constexpr double priming_span_s = 1e-3;
+  check_flag("CVodeSetStopTime", CVodeSetStopTime(s.mem.get(), priming_span_s));
+  real t_reached = 0.0;
+  check_flag("CVode (priming solve)", CVode(s.mem.get(), priming_span_s, s.y.get(), &t_reached, CV_NORMAL));
+  s.clear_message();
+
+  check_flag("CVodeSStolerances", CVodeSStolerances(s.mem.get(), rtol, atol));
   if (max_steps) check_flag("CVodeSetMaxNumSteps", CVodeSetMaxNumSteps(s.mem.get(), *max_steps));
 }
 

@@ -7,7 +7,8 @@
 //
 // Configure, then tick: construction creates every SUNDIALS object and throws
 // CvodeError on failure; advance() is noexcept, performs no heap allocation
-// and no I/O (CVODE's own error printing is redirected into a fixed buffer),
+// and no I/O (CVODE's own error printing is redirected into a fixed buffer;
+// verified with SUNDIALS 6.4; the SUNDIALS 7 branch has not been compiled here),
 // and reports failure by returning false. Its time per call is bounded by
 // max_steps internal steps. double only (SUNDIALS is built for double).
 // Not thread-safe; one stepper per simulation.

@@ -38,3 +38,10 @@ if(TARGET knee_sim)
               -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_sim_cvode.cmake)
   endif()
 endif()
+
+# advance() allocates nothing, counted at the C malloc level (SUNDIALS is C).
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  add_executable(cvode_no_alloc cvode_no_alloc.cpp)
+  target_link_libraries(cvode_no_alloc PRIVATE kneectl_cvode kneectl_warnings)
+  add_test(NAME cvode_no_alloc COMMAND cvode_no_alloc)
+endif()

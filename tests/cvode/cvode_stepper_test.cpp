@@ -90,6 +90,7 @@ TEST(CvodeStepper, RejectsBadConfigurationAtConstruction) {
   EXPECT_THROW(CvodeStepper(1e-10, inf), CvodeError);
   EXPECT_THROW(CvodeStepper(1e-10, 1e-12, 0L), CvodeError);
   EXPECT_THROW(CvodeStepper(1e-10, 1e-12, -5L), CvodeError);
+  EXPECT_THROW(CvodeStepper(0.0, 0.0), CvodeError);  // no finite error weight anywhere
   try {
     CvodeStepper bad(-2.0, 1e-12);
     FAIL() << "no exception";
@@ -137,7 +138,8 @@ INSTANTIATE_TEST_SUITE_P(
     AbsurdSettings, CvodeForcedFailure,
     ::testing::Values(FailureCase{"mxstep_1", 1e-10, 1e-12, 1L, "CV_TOO_MUCH_WORK"},
                       FailureCase{"tolerance_1em30", 1e-30, 1e-30, std::nullopt, "CV_TOO_MUCH_ACC"},
-                      FailureCase{"zero_tolerances", 0.0, 0.0, std::nullopt, "CV_ILL_INPUT"}),
+                      // Pure relative tolerance on a state with exact zeros (θ = ω = α = 0).
+                      FailureCase{"zero_atol_on_zero_state", 1e-10, 0.0, std::nullopt, "CV_ILL_INPUT"}),
     [](const ::testing::TestParamInfo<FailureCase>& param_info) { return std::string(param_info.param.label); });
 
 TEST(CvodeStepper, FailureStopsTheClosedLoopAtTheFirstTick) {
