@@ -14,7 +14,8 @@ The document holds no dates, paths or versions, so it only changes when
 knee_sim's results change; --check (run by ctest) fails when the committed
 document is stale and prints the diff.
 
-knee_sim: --knee-sim, else $KNEE_SIM, else the newest of build/*/apps/knee_sim.
+knee_sim: --knee-sim, else $KNEE_SIM, else build/default/apps/knee_sim, else the
+newest of build/*/apps/knee_sim. The binary used is printed.
 """
 
 import argparse
@@ -182,6 +183,9 @@ def find_knee_sim(arg):
         return arg
     if os.environ.get("KNEE_SIM"):
         return os.environ["KNEE_SIM"]
+    default = os.path.join(REPO, "build", "default", "apps", "knee_sim")
+    if os.access(default, os.X_OK):
+        return default
     candidates = [p for p in glob.glob(os.path.join(REPO, "build", "*", "apps", "knee_sim")) if os.access(p, os.X_OK)]
     if not candidates:
         raise SystemExit("make_reproduction.py: no knee_sim found; build it (cmake --build build/default) "
@@ -324,8 +328,19 @@ def render(runs, cvode_runs, bands):
     a_peak = float(np.max(paper["activation"][win]))
     u_peak = float(np.max(paper["u_fes"][win]))
     motor_before = float(paper["tau_motor_Nm"][r0 - 1])
-    w(f"- **RMS {rms:.3f}° vs 0.79°, max error {emax:.2f}° ({emax_note}) vs 2.5°.** The error is")
-    w(f"  dominated by the motor→FES hand-overs. At {t0:.2f} s the motor's {motor_before:.1f} N·m")
+    # Share of the squared error in the 5 s after each motor->FES hand-over, and in the ramp.
+    t_all, e2 = paper["t_s"], paper["error_deg"] ** 2
+    after = np.zeros_like(t_all, dtype=bool)
+    for r in mode_changes(paper, 1, 2):
+        after |= (t_all >= t_all[r]) & (t_all < t_all[r] + 5.0)
+    share_after = float(e2[after].sum() / e2.sum())
+    share_ramp = float(e2[t_all < 5.0].sum() / e2.sum())
+    rms_rest = float(np.sqrt(np.mean(e2[~after])))
+    w(f"- **RMS {rms:.3f}° vs 0.79°, max error {emax:.2f}° ({emax_note}) vs 2.5°.** "
+      f"{100 * share_after:.0f} % of the")
+    w(f"  squared error falls in the 5 s after the motor→FES hand-overs and {100 * share_ramp:.0f} % in the")
+    w(f"  0–5 s ramp; without those hand-over windows the RMS would be {rms_rest:.3f}°.")
+    w(f"  At {t0:.2f} s the motor's {motor_before:.1f} N·m")
     w(f"  vanishes while the rested muscle's activation is still ≈ 0; the knee sags (error up to")
     w(f"  +{sag:.2f}°) during the T_a = 0.26 s activation lag, the FES PID answers the fall with")
     w(f"  u up to {u_peak:.2f}, activation overshoots to {a_peak:.3f} (about twice the ≈ 0.073 that")
@@ -333,13 +348,31 @@ def render(runs, cvode_runs, bands):
     w("  settles over several seconds. The paper reports about 1° at its switches (Results), but")
     w("  its muscle and passive constants c0…c3, d1…d6 are not published; the size of this")
     w("  transient follows from this project's calibration (spec §9.4, §9.5), not from the paper.")
-    w(f"- **Stage-2 FES→motor at {s2:.2f} s vs 39.72 s.** μ is already below 0.95 when the stage-2")
-    w("  dwell ends, so the PDT rule hands over at the first tick of the period, 40.00 s exactly;")
-    w("  the paper's 39.72 s would be inside the dwell, where eq 12 forces FES.")
-    w(f"- **Stage-3 FES→motor at {s3:.2f} s vs 71.37 s.** Same reason: μ is below the threshold at")
-    w("  the end of the stage-3 dwell (70 s), so the switch lands on the dwell end.")
+    def mu_at(t_s):
+        return float(paper["fatigue_estimate"][int(np.argmin(np.abs(paper["t_s"] - t_s)))])
+    w(f"- **Stage-2 FES→motor at {s2:.2f} s vs 39.72 s.** The scheduler's μ̂ at the end of the")
+    w(f"  stage-2 dwell (40 s) is {mu_at(40.0):.4f}, already below 0.95, so the PDT rule hands over")
+    w("  at the first tick of the period; the paper's 39.72 s would be inside the dwell, where")
+    w("  eq 12 forces FES.")
+    w(f"- **Stage-3 FES→motor at {s3:.2f} s vs 71.37 s.** Same reason: μ̂ at the end of the stage-3")
+    w(f"  dwell (70 s) is {mu_at(70.0):.4f}, so the switch lands on the dwell end.")
     w(f"- **fes_only μ(100 s) = {fes_end:.4f} vs about 0.92.** Inside the band of spec §8; the paper")
     w("  gives only a reading of its Figure 7.")
+    # The FES loop's ripple: peak to peak of the error in 1 s windows (quadratic trend removed).
+    p2p = []
+    for a in range(0, 100):
+        m = (t_all >= a) & (t_all < a + 1)
+        if a < 8 or not np.all(paper["mode"][m] == 2) or np.any(after[m]):
+            continue
+        x = paper["error_deg"][m] - np.polyval(np.polyfit(t_all[m], paper["error_deg"][m], 2), t_all[m])
+        p2p.append(float(x.max() - x.min()))
+    if p2p:
+        w(f"- **A ripple in every FES phase.** The error carries a ~5 Hz ripple of {min(p2p):.2f}–{max(p2p):.2f}°")
+        w("  peak to peak while FES drives (1 s windows after t = 8 s outside the hand-over windows,")
+        w("  quadratic trend removed), none while the motor drives: the thick trace in Figure 5. The")
+        w("  paper's FES gains with the assumed passive damping d2 = 4 N·m·s/rad leave the loop")
+        w("  lightly damped (spec §9.4 chose d2 to suppress a ~3° limit cycle at d2 = 0.41); it adds")
+        w("  little to the RMS but is visible in the plots.")
     w("")
     w("## Figures")
     w("")
