@@ -128,6 +128,8 @@ def metric(run, ident):
         return float(run["fatigue"][-1]), f"at t = {t[-1]:g} s"
     if ident == "max_error_from_5s_deg":
         sel = t >= 5.0
+        if not np.any(sel):
+            return nan, "no rows"
         e = np.abs(run["error_deg"][sel])
         i = int(np.argmax(e))
         return float(e[i]), f"at t = {t[sel][i]:.2f} s"
@@ -152,6 +154,25 @@ def metric(run, ident):
                 return float(t[r]), f"tick {r}"
         return nan, f"no FES->motor switch in stage {n}"
     raise SystemExit(f"make_reproduction.py: unknown figure id '{ident}' in {BANDS}")
+
+
+def self_test():
+    """The synthetic run of tests/regression/paper_bands_test.cpp (FigureDefinitions),
+    with the same expected figures, so the two implementations cannot drift apart."""
+    cols = ("t_s", "error_deg", "fatigue", "fatigue_estimate", "mode", "stage")
+    rows = [(0, 3, 1, 1, 2, 0), (0.5, -4, 0.99, 0.99, 2, 0), (1, 0, 0.98, 0.98, 1, 0), (1.5, 0, 0.97, 0.97, 2, 1),
+            (2, 0, 0.96, 0.96, 1, 1), (2.5, 0, 0.97, 0.97, 1, 1), (3, 0, 0.975, 0.975, 2, 2)]
+    run = {c: np.array([r[i] for r in rows], dtype=float) for i, c in enumerate(cols)}
+    expected = {"rms_error_deg": math.sqrt(25.0 / 7.0), "first_fes_to_motor_s": 1.0, "motor_to_fes_count": 2.0,
+                "motor_to_fes_1_s": 1.5, "motor_to_fes_2_s": 3.0, "motor_to_fes_3_s": math.nan,
+                "stage2_fes_to_motor_s": 2.0, "stage3_fes_to_motor_s": math.nan, "switch_count": 4.0,
+                "fatigue_end": 0.975, "fatigue_min": 0.96, "max_error_from_5s_deg": math.nan,
+                "fatigue_min_from_30s": math.nan}
+    for ident, want in expected.items():
+        got, _ = metric(run, ident)
+        same = (math.isnan(got) and math.isnan(want)) or abs(got - want) <= 1e-12 * max(1.0, abs(want))
+        if not same:
+            raise SystemExit(f"make_reproduction.py: self-test: {ident} = {got}, expected {want}")
 
 
 def value_text(b, value):
@@ -424,6 +445,7 @@ def main():
     p.add_argument("--check", action="store_true",
                    help="regenerate in memory and compare with docs/reproduction.md; write nothing")
     args = p.parse_args()
+    self_test()
     knee_sim = find_knee_sim(args.knee_sim)
     bands = read_bands()
     with tempfile.TemporaryDirectory(prefix="kneectl_repro_") as work:

@@ -38,6 +38,49 @@ constexpr ColumnTolerance kTolerances[] = {
 
 std::string answer_path() { return KNEECTL_SOURCE_DIR "/tests/data/paper_answer.csv"; }
 
+struct Comparison {
+  bool ok = true;
+  std::string first_offence;  // empty when ok
+  std::string report;         // one line per column: tolerance, worst deviation, where
+};
+
+// Column-by-column comparison under kTolerances. Rows are numbered as data
+// rows from 1 (row 1 = t_s 0), i.e. file line − 1. A NaN on either side is an
+// offence. Precondition: same header and row count (checked by the caller).
+Comparison compare_to_answer(const Table& fresh, const Table& answer) {
+  Comparison out;
+  out.report = "column               tolerance    worst |deviation|  at row (t_s)\n";
+  for (const ColumnTolerance& ct : kTolerances) {
+    const std::size_t c = answer.column(ct.name);
+    const std::vector<double>& a = answer.values[c];
+    const std::vector<double>& f = fresh.values[c];
+    double worst = 0.0;
+    std::size_t worst_row = 0;
+    for (std::size_t r = 0; r < a.size(); ++r) {
+      const double dev = std::fabs(f[r] - a[r]);
+      const bool bad = !(dev <= ct.abs_tol);  // NaN compares false: an offence
+      if (!(dev <= worst)) {                  // also takes a NaN deviation, reported as inf
+        worst = std::isnan(dev) ? INFINITY : dev;
+        worst_row = r;
+      }
+      if (bad && out.first_offence.empty()) {
+        char buf[320];
+        std::snprintf(buf, sizeof buf,
+                      "first offence: row %zu (t_s = %s), column %s: answer %s, knee_sim %s, |dev| %.3g > %.3g", r + 1,
+                      answer.text[0][r].c_str(), ct.name, answer.text[c][r].c_str(), fresh.text[c][r].c_str(), dev,
+                      ct.abs_tol);
+        out.first_offence = buf;
+      }
+      if (bad) out.ok = false;
+    }
+    char line[200];
+    std::snprintf(line, sizeof line, "%-20s %-12.3g %-18.3g %zu (%s)%s\n", ct.name, ct.abs_tol, worst, worst_row + 1,
+                  a.empty() ? "" : answer.text[0][worst_row].c_str(), worst > ct.abs_tol ? "  <-- over tolerance" : "");
+    out.report += line;
+  }
+  return out;
+}
+
 TEST(PaperAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
   const SimRun sim = run_knee_sim("paper");
   ASSERT_EQ(sim.exit_code, 0) << sim.command << "\nstderr:\n" << sim.stderr_text;
@@ -48,43 +91,39 @@ TEST(PaperAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
   ASSERT_EQ(fresh.rows(), answer.rows()) << "row count differs from " << answer_path();
   ASSERT_EQ(std::size(kTolerances), answer.header.size()) << "a column has no stated tolerance";
 
-  bool any_failure = false;
-  std::string first_offence;
-  std::string report = "column               tolerance    worst |deviation|  at row (t_s)\n";
-  for (const ColumnTolerance& ct : kTolerances) {
-    const std::size_t c = answer.column(ct.name);
-    const std::vector<double>& a = answer.values[c];
-    const std::vector<double>& f = fresh.values[c];
-    double worst = 0.0;
-    std::size_t worst_row = 0;
-    for (std::size_t r = 0; r < a.size(); ++r) {
-      const double dev = std::fabs(f[r] - a[r]);
-      // NaN in either file counts as an offence (dev is NaN, comparisons false).
-      const bool bad = !(dev <= ct.abs_tol);
-      if (!(dev <= worst)) {  // also takes a NaN deviation, reported as inf
-        worst = std::isnan(dev) ? INFINITY : dev;
-        worst_row = r;
-      }
-      if (bad && first_offence.empty()) {
-        char buf[256];
-        std::snprintf(buf, sizeof buf, "first offence: row %zu (t_s = %s), column %s: answer %s, knee_sim %s, |dev| %.3g > %.3g",
-                      r + 1, answer.text[0][r].c_str(), ct.name, answer.text[c][r].c_str(), fresh.text[c][r].c_str(),
-                      dev, ct.abs_tol);
-        first_offence = buf;
-      }
-      any_failure = any_failure || bad;
-    }
-    char line[160];
-    std::snprintf(line, sizeof line, "%-20s %-12.3g %-18.3g %zu (%s)%s\n", ct.name, ct.abs_tol, worst, worst_row + 1,
-                  answer.text[0][worst_row].c_str(), worst > ct.abs_tol ? "  <-- over tolerance" : "");
-    report += line;
-    RecordProperty(std::string("worst_") + ct.name, std::to_string(worst));
-  }
-  // Rows are numbered as data rows from 1 (row 1 = t_s 0), i.e. file line - 1.
-  std::printf("%s", report.c_str());
-  EXPECT_FALSE(any_failure) << first_offence << "\n"
-                            << report
-                            << "If the change is intended, run scripts/regenerate_answers.sh and review the diff.";
+  const Comparison cmp = compare_to_answer(fresh, answer);
+  std::printf("%s", cmp.report.c_str());
+  EXPECT_TRUE(cmp.ok) << cmp.first_offence << "\n"
+                      << cmp.report
+                      << "If the change is intended, run scripts/regenerate_answers.sh and review the diff.";
+}
+
+// The comparison itself can fail: the answer file against perturbed copies.
+TEST(PaperAnswer, ComparisonCatchesDeviationsJustOverTolerance) {
+  const Table answer = read_csv_file(answer_path());
+  ASSERT_GT(answer.rows(), 5000u);
+  EXPECT_TRUE(compare_to_answer(answer, answer).ok);
+
+  Table within = answer;
+  within.values[answer.column("theta_deg")][4999] += 0.5e-6;
+  within.values[answer.column("fatigue")][10] += 0.5e-9;
+  EXPECT_TRUE(compare_to_answer(within, answer).ok) << compare_to_answer(within, answer).report;
+
+  Table over = answer;
+  over.values[answer.column("theta_deg")][4999] += 2e-6;
+  const Comparison c1 = compare_to_answer(over, answer);
+  EXPECT_FALSE(c1.ok);
+  EXPECT_NE(c1.first_offence.find("row 5000 (t_s = 49.99), column theta_deg"), std::string::npos) << c1.first_offence;
+
+  Table mode_flip = answer;
+  mode_flip.values[answer.column("mode")][1234] = 3.0 - mode_flip.values[answer.column("mode")][1234];
+  EXPECT_FALSE(compare_to_answer(mode_flip, answer).ok);
+
+  Table not_a_number = answer;
+  not_a_number.values[answer.column("tau_fes_Nm")][7] = NAN;
+  const Comparison c2 = compare_to_answer(not_a_number, answer);
+  EXPECT_FALSE(c2.ok);
+  EXPECT_NE(c2.first_offence.find("column tau_fes_Nm"), std::string::npos) << c2.first_offence;
 }
 
 }  // namespace

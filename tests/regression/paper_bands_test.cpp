@@ -174,6 +174,43 @@ TEST(PaperReferenceRun, ModeChangesAtTheSpecTicks) {
   EXPECT_EQ(ticks, (std::vector<std::size_t>{2762, 3000, 4000, 6000, 7000, 9000, 10000}));
 }
 
+// ---- the figure definitions on a hand-made run ---------------------------------------
+
+TEST(FigureDefinitions, OnASyntheticRun) {
+  // mode: 2 2 1 | 2 1 1 | 2 ; stage: 0 0 0 | 1 1 1 | 2   (3 rows per "stage")
+  const Table run = parse_csv(
+      "t_s,error_deg,fatigue,fatigue_estimate,mode,stage\n"
+      "0,3,1,1,2,0\n"
+      "0.5,-4,0.99,0.99,2,0\n"
+      "1,0,0.98,0.98,1,0\n"
+      "1.5,0,0.97,0.97,2,1\n"
+      "2,0,0.96,0.96,1,1\n"
+      "2.5,0,0.97,0.97,1,1\n"
+      "3,0,0.975,0.975,2,2\n",
+      "synthetic");
+  EXPECT_DOUBLE_EQ(metric(run, "rms_error_deg").value, std::sqrt(25.0 / 7.0));
+  EXPECT_EQ(metric(run, "first_fes_to_motor_s").value, 1.0);
+  EXPECT_EQ(metric(run, "motor_to_fes_count").value, 2.0);
+  EXPECT_EQ(metric(run, "motor_to_fes_1_s").value, 1.5);
+  EXPECT_EQ(metric(run, "motor_to_fes_2_s").value, 3.0);
+  EXPECT_TRUE(std::isnan(metric(run, "motor_to_fes_3_s").value));
+  EXPECT_EQ(metric(run, "stage2_fes_to_motor_s").value, 2.0);
+  EXPECT_TRUE(std::isnan(metric(run, "stage3_fes_to_motor_s").value));
+  EXPECT_EQ(metric(run, "switch_count").value, 4.0);
+  EXPECT_EQ(metric(run, "fatigue_end").value, 0.975);
+  EXPECT_EQ(metric(run, "fatigue_min").value, 0.96);
+  // No row at t >= 5 s (or >= 30 s): the figure is missing (NaN), so any band fails.
+  EXPECT_TRUE(std::isnan(metric(run, "max_error_from_5s_deg").value));
+  EXPECT_TRUE(std::isnan(metric(run, "fatigue_min_from_30s").value));
+  EXPECT_THROW(static_cast<void>(metric(run, "no_such_figure")), std::runtime_error);
+
+  const Band band{"x", "paper", "spec8", "", "", 0.93, 0.975, "-"};
+  EXPECT_TRUE(band.contains(0.93));
+  EXPECT_TRUE(band.contains(0.975));
+  EXPECT_FALSE(band.contains(0.9751));
+  EXPECT_FALSE(band.contains(NAN));
+}
+
 // ---- the band file itself ---------------------------------------------------------
 
 // Pins the spec8 lines of the band file to spec.md §8 as printed, so the band
