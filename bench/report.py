@@ -163,6 +163,9 @@ if ks_cvode is not None:
     print(f"| knee_sim end to end, cvode | {fmt_t(ks_cvode)} | {fmt_t(e2e_cpu('cvode'))} (mean user+sys) | – | – | – |")
 if peer:
     print(f"| Python peer, whole process (imports, YAML, run, CSV) | {fmt_t(peer['median'])} | {fmt_t(peer.get('cpu_median'))} (user+sys) | – | – | – |")
+    if "companion_median" in peer:
+        print(f"| knee_sim end to end, rk4, interleaved with the peer runs | {fmt_t(peer['companion_median'])} | "
+              f"{fmt_t(peer['companion_cpu_median'])} (user+sys) | – | – | – |")
     if "loop_median" in peer:
         print(f"| Python peer, simulation loop only | {fmt_t(peer['loop_median'])} | – | – | – | – |")
 if setup_instr:
@@ -192,7 +195,14 @@ r_peer_e2e = r_peer_loop = r_peer_e2e_cpu = None
 if peer:
     r_peer_e2e = ratio("Python peer process / knee_sim end to end (rk4), wall", peer["median"], ks)
     r_peer_e2e_cpu = ratio("Python peer process / knee_sim end to end (rk4), CPU (user+sys)", peer.get("cpu_median"), ks_cpu)
+    if "companion_median" in peer:
+        # The target's verdict uses these: both measured under the same load.
+        r_peer_e2e = ratio("Python peer process / knee_sim, interleaved runs (same load), wall",
+                           peer["median"], peer["companion_median"])
+        r_peer_e2e_cpu = ratio("Python peer process / knee_sim, interleaved runs (same load), CPU (user+sys)",
+                               peer.get("cpu_median"), peer["companion_cpu_median"])
     r_peer_loop = ratio("Python peer loop / in-process paper scenario rk4 (wall)", peer.get("loop_median"), real(SCN))
+    ratio("Python peer loop / in-process paper scenario rk4 (CPU)", peer.get("loop_median"), cpu(SCN))
 
 print("\n## Scaling\n")
 print("In process (`BM_ScenarioRk4<double>`; plant and observer substeps changed together) and knee_sim end to end.\n")
@@ -247,8 +257,9 @@ if r_scn_rhs is not None:
 if ks is not None:
     print(f"| knee_sim end to end ≤ 30 ms | {fmt_t(ks)} wall median, {fmt_t(ks_cpu)} CPU | {verdict(ks <= 0.030)} |")
 if r_peer_e2e is not None:
-    cpu_txt = f", end to end CPU {r_peer_e2e_cpu:.0f} ×" if r_peer_e2e_cpu else ""
-    print(f"| ≥ 100 × faster than the Python peer | end to end wall {r_peer_e2e:.0f} ×{cpu_txt}, "
+    cpu_txt = f", end to end CPU {r_peer_e2e_cpu:.0f} × (interleaved)" if r_peer_e2e_cpu else ""
+    which = " (interleaved)" if "companion_median" in peer else ""
+    print(f"| ≥ 100 × faster than the Python peer | end to end wall {r_peer_e2e:.0f} ×{which}{cpu_txt}, "
           f"simulation loop {r_peer_loop:.0f} × | {verdict(r_peer_e2e >= 100)} |")
 pts = [(d, scen_instr[(d, 10)][0] / (d * 100 + 1)) for d in (10, 100, 1000) if (d, 10) in scen_instr]
 if len(pts) == 3:

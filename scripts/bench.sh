@@ -11,7 +11,8 @@
 #     same run, and the ratios
 # Environment: BENCH_REPS (Google Benchmark repetitions, default 9),
 # BENCH_MIN_TIME (s per repetition, default 0.2), E2E_RUNS (default 30),
-# PEER_RUNS (default 3), BENCH_SKIP_CALLGRIND=1, BENCH_SKIP_PEER=1.
+# PEER_RUNS (default 3); BENCH_SKIP_GBENCH=1, BENCH_SKIP_CALLGRIND=1,
+# BENCH_SKIP_E2E=1, BENCH_SKIP_PEER=1 skip a part and keep its last results.
 # Output: the table on stdout and in build/bench/results/table.md, raw data
 # (JSON, callgrind summaries) next to it.
 set -euo pipefail
@@ -37,7 +38,11 @@ for t in kneectl_bench_cvode kneectl_bench_csv knee_sim; do
 done
 cmake --build "$build" -j2 --target "${targets[@]}" >&2
 mkdir -p "$results"
-rm -f "$results"/*.json "$results"/cg.* "$results"/*.txt
+# Fresh results for every part that runs (a part skipped keeps its old ones).
+[ "${BENCH_SKIP_GBENCH:-0}" = 1 ] || rm -f "$results"/core.json "$results"/csv.json "$results"/cvode.json
+[ "${BENCH_SKIP_CALLGRIND:-0}" = 1 ] || rm -f "$results"/cg.* "$results"/instr.txt
+[ "${BENCH_SKIP_E2E:-0}" = 1 ] || rm -f "$results"/e2e_*
+[ "${BENCH_SKIP_PEER:-0}" = 1 ] || rm -f "$results"/peer.*
 
 gbench() {  # program, output name, extra args...
   local prog=$1 name=$2
@@ -48,13 +53,15 @@ gbench() {  # program, output name, extra args...
     --benchmark_report_aggregates_only=true --benchmark_out="$results/$name.json" \
     --benchmark_out_format=json "$@" >&2
 }
-gbench kneectl_bench_core core
-gbench kneectl_bench_csv csv
-# CVODE is slow (a 1000 s run takes seconds): fewer repetitions, no minimum time.
-reps_saved=$reps
-reps=$(( reps < 5 ? reps : 5 ))
-gbench kneectl_bench_cvode cvode --benchmark_min_time=0
-reps=$reps_saved
+if [ "${BENCH_SKIP_GBENCH:-0}" != 1 ]; then
+  gbench kneectl_bench_core core
+  gbench kneectl_bench_csv csv
+  # CVODE is slow (a 1000 s run takes seconds): fewer repetitions, no minimum time.
+  reps_saved=$reps
+  reps=$(( reps < 5 ? reps : 5 ))
+  gbench kneectl_bench_cvode cvode --benchmark_min_time=0
+  reps=$reps_saved
+fi
 
 # ---- callgrind instruction counts ----------------------------------------------
 instr() {  # label, kneectl_instr args... ; prints the Ir total
@@ -96,7 +103,7 @@ e2e() {  # label, knee_sim args... (CSV to a file, summary discarded)
     "$python" "$root/bench/time_cmd.py" --runs "$e2e_runs" --json "$results/e2e_$label.json" -- "$cmd"
   fi
 }
-if [ -x "$knee_sim" ]; then
+if [ "${BENCH_SKIP_E2E:-0}" != 1 ] && [ -x "$knee_sim" ]; then
   echo "== knee_sim end to end ($e2e_runs runs)" >&2
   e2e rk4
   e2e cvode --integrator cvode
@@ -107,8 +114,12 @@ fi
 # ---- the Python peer, same run -----------------------------------------------------
 if [ "${BENCH_SKIP_PEER:-0}" != 1 ] && "$python" -c "import numpy, scipy, yaml" 2>/dev/null; then
   echo "== Python peer ($peer_runs runs of the 100 s scenario)" >&2
+  # knee_sim runs 10 times just before every peer run, so their ratio is taken
+  # under the same load (the machine may be shared).
+  companion=()
+  [ -x "$knee_sim" ] && companion=(--companion "$knee_sim --config $config > $results/e2e_companion.csv" --companion-runs 10)
   "$python" "$root/bench/time_cmd.py" --runs "$peer_runs" --warmup 0 --json "$results/peer.json" --loop-key peer_loop_s \
-    -- "$python scripts/peer_knee_sim.py --config $config --out $results/peer.csv --timing"
+    "${companion[@]}" -- "$python scripts/peer_knee_sim.py --config $config --out $results/peer.csv --timing"
 fi
 
 # ---- the table -------------------------------------------------------------------
