@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "kneectl/closed_loop.hpp"
+#include "kneectl/rk4.hpp"
 
 namespace {
 
@@ -39,5 +40,42 @@ TEST(FatigueObserver, AdvanceMatchesTheClosedFormAtConstantActivation) {
   const double b = alpha / p.fatigue_tau_s + (1 - alpha) / p.recovery_tau_s;
   EXPECT_NEAR(s.fatigue(), a / b + (1 - a / b) * std::exp(-b * 20.0), 1e-9);
 }
+
+}  // namespace
+
+namespace {
+
+// The observer's RK4, written for the model's structure, against the plain
+// RK4 of the shared rates: the same method, so they differ by rounding only.
+template <typename Scalar>
+void expect_matches_generic_rk4(Scalar tolerance) {
+  using Vec2 = Eigen::Matrix<Scalar, 2, 1>;
+  const kneectl::MuscleDynamicsParams<Scalar> p{};
+  const auto rates = kneectl::MuscleRateConstants<Scalar>::from(p);
+  for (const std::uint32_t substeps : {1u, 3u, 10u}) {
+    const kneectl::FatigueObserver<Scalar> obs(p, Scalar(0.01), substeps);
+    for (const Scalar u : {Scalar(0), Scalar(0.073), Scalar(0.5), Scalar(1)}) {
+      for (const Scalar alpha : {Scalar(0), Scalar(0.2), Scalar(0.9)}) {
+        for (const Scalar deficit : {Scalar(0), Scalar(0.05), Scalar(0.6)}) {
+          const auto rhs = [&](const Vec2& z) {
+            const auto r = kneectl::muscle_rates(rates, z[0], z[1], u);
+            return Vec2(r.activation_per_s, r.fatigue_deficit_per_s);
+          };
+          Vec2 generic(alpha, deficit);
+          kneectl::FatigueObserverState<Scalar> s{alpha, deficit};
+          for (int tick = 0; tick < 100; ++tick) {
+            generic = kneectl::rk4_integrate(generic, Scalar(0.01), substeps, rhs);
+            obs.advance(s, u);
+          }
+          EXPECT_NEAR(s.activation, generic[0], tolerance) << "u " << u << " alpha " << alpha;
+          EXPECT_NEAR(s.fatigue_deficit, generic[1], tolerance) << "u " << u << " deficit " << deficit;
+        }
+      }
+    }
+  }
+}
+
+TEST(FatigueObserver, IsPlainRk4UpToRoundingDouble) { expect_matches_generic_rk4<double>(1e-14); }  // measured worst 6.7e-16
+TEST(FatigueObserver, IsPlainRk4UpToRoundingFloat) { expect_matches_generic_rk4<float>(1e-6f); }  // measured worst 4.8e-7, 4 ulps of 1.0
 
 }  // namespace
