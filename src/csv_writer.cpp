@@ -7,8 +7,9 @@
 namespace kneectl {
 
 namespace {
-// Degrees are rad / (π/180): the loader converts with · (π/180), so a
-// configured 60° reads back as exactly 60 rather than 59.99999999999999.
+// Degrees are rad / (π/180), the inverse of the loader's · (π/180). The
+// round trip is not always exact: a configured 60° prints as
+// 59.99999999999999 (one ulp), since the CSV writes shortest round-trip digits.
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 // Longest field: a double in shortest form is at most 24 characters
 // ("-2.2250738585072014e-308"); 16 fields plus commas and newline fit easily.
