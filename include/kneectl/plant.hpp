@@ -116,7 +116,6 @@ class KneePlant {
     const Scalar phi_dot = -x[state_index::omega];
     const auto& d = p_.passive;
     const auto& c = p_.muscle;
-    const auto& md = p_.muscle.dynamics;
     const Scalar inv_j = inv_inertia_per_kgm2_;
 
     // dφ/dθ = −1 and dφ̇/dω = −1.
@@ -137,9 +136,10 @@ class KneePlant {
     jac(1, 1) = dtau_domega * inv_j;
     jac(1, 2) = dtau_dalpha * inv_j;
     jac(1, 3) = dtau_ddeficit * inv_j;
-    jac(2, 2) = -one / md.activation_tau_s;
-    jac(3, 2) = (one - md.mu_min - deficit) / md.fatigue_tau_s + deficit / md.recovery_tau_s;
-    jac(3, 3) = -alpha / md.fatigue_tau_s - (one - alpha) / md.recovery_tau_s;
+    jac(2, 2) = -muscle_.inv_activation_tau_per_s;
+    jac(3, 2) = (muscle_.one_minus_mu_min - deficit) * muscle_.inv_fatigue_tau_per_s +
+                deficit * muscle_.inv_recovery_tau_per_s;
+    jac(3, 3) = -alpha * muscle_.inv_fatigue_tau_per_s - (one - alpha) * muscle_.inv_recovery_tau_per_s;
     static_cast<void>(u);  // inputs enter affinely; they do not change ∂f/∂x
     return jac;
   }
