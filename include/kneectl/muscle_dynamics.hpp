@@ -1,6 +1,7 @@
-// Activation (eq 6) and fatigue (eq 5) rates, shared by the plant and the
-// controller's fatigue observer so that both integrate the very same
-// expressions (spec §4 step 6: with nominal parameters μ̂ = μ).
+// Activation (eq 6) and fatigue (eq 5) rates of the plant, and the constants
+// they use. The controller's fatigue observer builds its RK4 from the same
+// constants (fatigue_observer.hpp) and is tested against RK4 over these
+// rates, so with nominal parameters μ̂ = μ to rounding (spec §4 step 6).
 //
 // Fatigue is carried as the deficit δ = 1 − μ rather than μ itself: near
 // μ ≈ 0.95 a float ulp (6e-8) is comparable to μ's change per substep, and
