@@ -125,9 +125,7 @@ class HybridController {
 
     // 2. shared derivative; a bad sample is skipped so it cannot poison the next one
     Scalar error_rate = Scalar(0);
-    if (measurement_ok) {
-      if (state_.tick > 0) error_rate = (cmd.error_rad - state_.previous_error_rad) / dt_s_;
-    }
+    if (measurement_ok && state_.tick > 0) error_rate = (cmd.error_rad - state_.previous_error_rad) / dt_s_;
 
     // 3. scheduler
     const ScheduleDecision decision = scheduler_.decide(state_.scheduler, state_.tick, fatigue_for_scheduler);
