@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libnlopt-cxx-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   valgrind hyperfine
-  python3 python3-numpy python3-scipy python3-matplotlib python3-yaml
+  python3 python3-dev pybind11-dev python3-numpy python3-scipy python3-matplotlib python3-yaml
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 )
 
