@@ -12,6 +12,7 @@
 #include <array>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -112,6 +113,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   std::string integrator;
   std::string summary_json_path;
+  std::optional<double> settle_s;
   bool print_reference = false;
   app.add_option("--config", config_path, "scenario YAML file (see config/paper.yaml, docs/config.md)");
   app.add_flag("--print-config-reference", print_reference,
@@ -121,6 +123,16 @@ int main(int argc, char** argv) {
   app.add_option("--integrator", integrator, "override simulation.integrator")
       ->check(CLI::IsMember({"rk4", "cvode"}));
   app.add_option("--summary-json", summary_json_path, "also write the summary as JSON to this file");
+  app.add_option("--settle-s", settle_s,
+                 "report max |error| also for t >= this (default: the end of the reference's ramp; 0 for a sine)")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            double v = 0.0;
+            const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+            const bool ok = r.ec == std::errc() && r.ptr == text.data() + text.size() && std::isfinite(v) && v >= 0.0;
+            return ok ? std::string() : "expected a finite number of seconds >= 0, got \"" + text + "\"";
+          },
+          "SECONDS"));
   app.set_version_flag("--version", std::string("knee_sim ") + KNEECTL_VERSION);
   try {
     app.parse(argc, argv);
@@ -194,7 +206,7 @@ int main(int argc, char** argv) {
   for (const std::string& w : scenario.warnings) error_line("warning: " + w);
 
   // From here on stdout receives the CSV.
-  kneectl::RunMetrics metrics({scenario.reference_settled_s(), 30.0});
+  kneectl::RunMetrics metrics({settle_s.value_or(scenario.reference_settled_s()), 30.0});
   kneectl::RunResult result;
   std::string integrator_failure;
   {

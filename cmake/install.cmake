@@ -6,6 +6,7 @@
 #   <libdir>/cmake/kneectl/                   find_package(kneectl [COMPONENTS core c])
 #   <libdir>/pkgconfig/kneectl.pc             pkg-config for the C API
 #   <bindir>/knee_sim, <datadir>/kneectl/config/*.yaml   with KNEECTL_BUILD_APPS
+#   <bindir>/knee_tune                                  with KNEECTL_BUILD_APPS and NLopt
 set(KNEECTL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/kneectl)
 
 install(DIRECTORY include/kneectl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
@@ -57,6 +58,9 @@ if(TARGET knee_sim)
   install(TARGETS knee_sim RUNTIME COMPONENT runtime)
   install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kneectl/config COMPONENT runtime
     FILES_MATCHING PATTERN "*.yaml")
+endif()
+if(TARGET knee_tune)  # built only with NLopt (apps/CMakeLists.txt)
+  install(TARGETS knee_tune RUNTIME COMPONENT runtime)
 endif()
 
 # ---- Debian package: cpack -G DEB -----------------------------------------------------

@@ -50,7 +50,8 @@ constexpr Option kHandoverTypes[] = {{"instant", HandoverType::instant}, {"blend
 constexpr Option kDerivativeOns[] = {{"error", DerivativeOn::error}, {"measurement", DerivativeOn::measurement}};
 constexpr Option kSchedulerTypes[] = {{"pdt", SchedulerType::pdt},
                                       {"fes_only", SchedulerType::fes_only},
-                                      {"motor_only", SchedulerType::robot_only, "robot_only"}};
+                                      {"motor_only", SchedulerType::robot_only, "robot_only"},
+                                      {"hysteresis", SchedulerType::hysteresis}};
 
 bool ramp_hold_or_ramp(const Scenario& s) {
   const ReferenceType t = s.loop.controller.reference.type;
@@ -60,12 +61,16 @@ bool ramp_hold(const Scenario& s) { return s.loop.controller.reference.type == R
 bool ramp(const Scenario& s) { return s.loop.controller.reference.type == ReferenceType::ramp; }
 bool sine(const Scenario& s) { return s.loop.controller.reference.type == ReferenceType::sine; }
 bool pdt(const Scenario& s) { return s.loop.controller.scheduler.type == SchedulerType::pdt; }
+bool hysteresis(const Scenario& s) { return s.loop.controller.scheduler.type == SchedulerType::hysteresis; }
+bool pdt_or_hysteresis(const Scenario& s) { return pdt(s) || hysteresis(s); }
 
 constexpr std::string_view kRampHoldOrRamp = "controller.reference.type is ramp_hold or ramp";
 constexpr std::string_view kRampHold = "controller.reference.type is ramp_hold";
 constexpr std::string_view kRamp = "controller.reference.type is ramp";
 constexpr std::string_view kSine = "controller.reference.type is sine";
 constexpr std::string_view kPdt = "controller.scheduler.type is pdt";
+constexpr std::string_view kHysteresis = "controller.scheduler.type is hysteresis";
+constexpr std::string_view kPdtOrHysteresis = "controller.scheduler.type is pdt or hysteresis";
 
 // clang-format off
 const Key kSchema[] = {
@@ -130,10 +135,11 @@ const Key kSchema[] = {
   number("controller.fes_pid.integral_max",         KNEECTL_FIELD(fes_integral_max),                  "",  off(),                                          ge(0),                     "FES (u) PID: upper clamp of the integral term ki*I, output units; absent: none"),
   number("controller.fes_pid.derivative_filter_tau_s", KNEECTL_FIELD(loop.controller.fes_pid.derivative_filter_tau_s), "s", fallback(0.0),                       ge(0),                     "FES (u) PID: first-order filter on the D input; 0: off"),
   choice("controller.fes_pid.derivative_on",        KNEECTL_FIELD(loop.controller.fes_pid.derivative_on), kDerivativeOns, fallback("error"),                                                    "FES (u) PID: D on the error (paper) or on the measurement (no reference kick)"),
-  choice("controller.scheduler.type",                 KNEECTL_FIELD(loop.controller.scheduler.type),       kSchedulerTypes, required(),                                                              "pdt (paper eq 12), FES only (Fig. 7) or motor only"),
+  choice("controller.scheduler.type",                 KNEECTL_FIELD(loop.controller.scheduler.type),       kSchedulerTypes, required(),                                                              "pdt (paper eq 12), FES only (Fig. 7), motor only, or a fatigue/recovery threshold pair with hysteresis"),
   number("controller.scheduler.dwell_s",              KNEECTL_FIELD(scheduler_dwell_s),                    "s",           required_if(pdt, kPdt, 10),                     ge(0),                     "dwell tau, FES forced; a whole number of ticks"),
   number("controller.scheduler.period_s",             KNEECTL_FIELD(scheduler_period_s),                   "s",           required_if(pdt, kPdt, 20),                     gt(0),                     "period T after the dwell; a whole number of ticks"),
-  number("controller.scheduler.fatigue_threshold",    KNEECTL_FIELD(loop.controller.scheduler.fatigue_threshold), "",     required_if(pdt, kPdt, 0.95),                   closed(0, 1),              "mu_th: the motor takes over below it"),
+  number("controller.scheduler.fatigue_threshold",    KNEECTL_FIELD(loop.controller.scheduler.fatigue_threshold), "",     required_if(pdt_or_hysteresis, kPdtOrHysteresis, 0.95), closed(0, 1),      "mu_th: the motor takes over below it"),
+  number("controller.scheduler.recovery_threshold",   KNEECTL_FIELD(loop.controller.scheduler.recovery_threshold), "",    required_if(hysteresis, kHysteresis, 0.98),     closed(0, 1),              "hysteresis: FES takes the knee back at or above it; > fatigue_threshold"),
   number("controller.fatigue_observer.activation_tau_s", KNEECTL_FIELD(loop.controller.observer.activation_tau_s), "s",    same_as("plant.muscle.activation_tau_s"),       gt(0),                     "the controller's model of T_a"),
   number("controller.fatigue_observer.fatigue_tau_s", KNEECTL_FIELD(loop.controller.observer.fatigue_tau_s),  "s",         same_as("plant.muscle.fatigue_tau_s"),          gt(0),                     "the controller's model of T_f"),
   number("controller.fatigue_observer.recovery_tau_s", KNEECTL_FIELD(loop.controller.observer.recovery_tau_s), "s",        same_as("plant.muscle.recovery_tau_s"),         gt(0),                     "the controller's model of T_r"),

@@ -17,6 +17,7 @@ const char* to_string(SchedulerType type) noexcept {
     case SchedulerType::pdt: return "pdt";
     case SchedulerType::fes_only: return "fes_only";
     case SchedulerType::robot_only: return "motor_only";  // the config word; robot_only is its alias
+    case SchedulerType::hysteresis: return "hysteresis";
   }
   return "?";
 }

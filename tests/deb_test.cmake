@@ -26,7 +26,7 @@ run(${DPKG_DEB} --field ${debs} Package Version Maintainer Depends Description)
 set(control "${run_output}")
 message(STATUS "control:\n${control}")
 foreach(re "Package: kneectl\n" "Maintainer: [^\n]+<[^\n]+@[^\n]+>" "Depends:[^\n]*libstdc\\+\\+6"
-           "Depends:[^\n]*libyaml-cpp" "Depends:[^\n]*libsundials-cvode" "Description: [^\n]+")
+           "Depends:[^\n]*libyaml-cpp" "Depends:[^\n]*libsundials-cvode" "Depends:[^\n]*libnlopt" "Description: [^\n]+")
   if(NOT control MATCHES "${re}")
     message(FATAL_ERROR "control fields do not match '${re}'")
   endif()
@@ -34,7 +34,7 @@ endforeach()
 
 run(${DPKG_DEB} -c ${debs})
 set(listing "${run_output}")
-foreach(path usr/bin/knee_sim usr/share/kneectl/config/paper.yaml usr/share/kneectl/config/fes_only.yaml
+foreach(path usr/bin/knee_sim usr/bin/knee_tune usr/share/kneectl/config/paper.yaml usr/share/kneectl/config/fes_only.yaml
              usr/include/kneectl/kneectl.h usr/include/kneectl/core.hpp
              "usr/lib[^ \n]*/libkneectl\\.a" "usr/lib[^ \n]*/libkneectl\\.so\\.[0-9.]+"
              "usr/lib[^ \n]*/pkgconfig/kneectl\\.pc" "usr/lib[^ \n]*/cmake/kneectl/kneectlConfig\\.cmake")

@@ -1,7 +1,8 @@
 // Persistent-dwell-time scheduler (paper eq 12, spec §5) on integer ticks.
 // A stage is τ (dwell, FES forced) followed by T (period): during T the motor
 // takes over as soon as the fatigue estimate drops below μ_th and keeps the
-// knee until the stage ends (the latch). Real-time safe.
+// knee until the stage ends (the latch). Also the single-actuator baselines
+// and a hysteresis threshold rule (no time structure). Real-time safe.
 #pragma once
 
 #include <cstdint>
@@ -20,6 +21,10 @@ enum class SchedulerType : std::uint8_t {
   pdt,
   fes_only,    // paper Fig. 7
   robot_only,  // motor all the time
+  // The classic switching baseline (Kirsch/Sharma line of work): FES until
+  // μ̂ < μ_th, then the motor until μ̂ >= μ_rec, then FES again; no dwell, no
+  // stages. Appended so the other values keep their C API codes.
+  hysteresis,
 };
 
 template <typename Scalar>
@@ -28,19 +33,25 @@ struct SchedulerConfig {
   std::uint64_t dwell_ticks = 1000;   // τ = 10 s at 100 Hz
   std::uint64_t period_ticks = 2000;  // T = 20 s at 100 Hz
   Scalar fatigue_threshold = Scalar(0.95);
+  // μ_rec, hysteresis only: the muscle is handed the knee back at or above it.
+  Scalar recovery_threshold = Scalar(0.98);
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     if (period_ticks == 0) return {"period_s", "a whole number of ticks > 0"};
     if (dwell_ticks > UINT64_MAX - period_ticks) return {"dwell_s", "dwell + period to fit in 64-bit ticks"};
     if (!(detail::finite(fatigue_threshold) && fatigue_threshold >= Scalar(0) && fatigue_threshold <= Scalar(1)))
       return {"fatigue_threshold", "a finite number in [0, 1]"};
+    // Equal thresholds would chatter between the actuators every few ticks.
+    if (type == SchedulerType::hysteresis &&
+        !(detail::finite(recovery_threshold) && recovery_threshold > fatigue_threshold && recovery_threshold <= Scalar(1)))
+      return {"recovery_threshold", "a finite number in (fatigue_threshold, 1]"};
     return {};
   }
 };
 
 struct SchedulerState {
-  bool latched = false;
-  std::uint64_t latched_stage = 0;  // the stage the latch belongs to
+  bool latched = false;             // pdt: the motor holds to the stage end; hysteresis: the muscle rests
+  std::uint64_t latched_stage = 0;  // pdt: the stage the latch belongs to
 };
 
 struct ScheduleDecision {
@@ -62,6 +73,8 @@ class PdtScheduler {
         return {Mode::fes, 0};
       case SchedulerType::robot_only:
         return {Mode::motor, 0};
+      case SchedulerType::hysteresis:
+        return decide_hysteresis(state, fatigue_estimate);
       case SchedulerType::pdt:
         break;
     }
@@ -97,6 +110,18 @@ class PdtScheduler {
   }
 
  private:
+  [[nodiscard]] constexpr ScheduleDecision decide_hysteresis(SchedulerState& state,
+                                                             Scalar fatigue_estimate) const noexcept {
+    // NaN compares false both ways: a resting muscle stays resting, a working
+    // one is rested, so an unknown state never stimulates.
+    if (state.latched) {
+      if (fatigue_estimate >= c_.recovery_threshold) state.latched = false;
+    } else if (!(fatigue_estimate >= c_.fatigue_threshold)) {
+      state.latched = true;
+    }
+    return {state.latched ? Mode::motor : Mode::fes, 0};
+  }
+
   SchedulerConfig<Scalar> c_;
 };
 

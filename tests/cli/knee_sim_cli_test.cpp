@@ -418,6 +418,13 @@ std::vector<BadCase> bad_cases() {
   c.push_back({"no_config", [](const std::string&) { return Prepared{{}, "", 0}; }, kUsage, {"--config"}});
   c.push_back({"unknown_option", paper_args({"--frobnicate"}, false), kUsage, {"--frobnicate"}});
   c.push_back({"integrator_option_bad", paper_args({"--integrator", "euler"}, false), kUsage, {"euler"}});
+  c.push_back({"settle_negative", paper_args({"--settle-s", "-1"}, false), kUsage, {"--settle-s", "finite number of seconds >= 0"}});
+  c.push_back({"settle_nan", paper_args({"--settle-s", "nan"}, false), kUsage, {"--settle-s", "finite number of seconds >= 0"}});
+  c.push_back({"hysteresis_without_recovery", paper_args({"--set", "controller.scheduler.type=hysteresis"}), kConfig,
+               {"controller.scheduler.recovery_threshold", "required when controller.scheduler.type is hysteresis"}});
+  c.push_back({"hysteresis_recovery_not_above", paper_args({"--set", "controller.scheduler.type=hysteresis", "--set",
+                                                           "controller.scheduler.recovery_threshold=0.95"}),
+               kConfig, {"controller.scheduler.recovery_threshold", "(fatigue_threshold, 1]"}});
   c.push_back({"summary_json_unwritable", paper_args({"--summary-json", "/nonexistent-dir/summary.json"}, false), kUsage,
                {"--summary-json"}});
 #if !defined(KNEECTL_HAVE_CVODE)
@@ -688,6 +695,56 @@ TEST(KneeSimCsv, SineScenarioTracksItsReference) {
     hi = std::max(hi, row[ref]);
   }
   EXPECT_LT(lo, hi);  // the reference moves: it is the sine, not a hold
+}
+
+// --settle-s moves the start of the "max |error| for t >= …" window and
+// nothing else: the sine's initial 40° step drops out of it.
+TEST(KneeSimCsv, SettleSetsTheWindowOfThePostRampMaximum) {
+  const std::string sine = (kSource / "config" / "sine_tracking.yaml").string();
+  const fs::path json_path = kWork / "sine_settle.json";
+  fs::create_directories(kWork);
+  const ProcessResult plain = knee_sim({"--config", sine});
+  const ProcessResult settled = knee_sim({"--config", sine, "--settle-s", "10", "--summary-json", json_path.string()});
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  ASSERT_EQ(settled.exit_code, 0) << settled.err;
+  EXPECT_EQ(plain.out, settled.out);  // the run itself is unchanged
+  const Csv csv = parse_csv(settled.out);
+  const std::size_t t = column(csv, "t_s"), err = column(csv, "error_deg");
+  double max_after = 0.0, max_all = 0.0;
+  for (const auto& row : csv.rows) {
+    max_all = std::max(max_all, std::abs(row[err]));
+    if (row[t] >= 10.0) max_after = std::max(max_after, std::abs(row[err]));
+  }
+  const std::string json = read_text(json_path);
+  EXPECT_NE(json.find("\"ramp_end_s\": 10,"), std::string::npos) << json;
+  const std::string key = "\"max_abs_error_after_ramp_deg\": ";
+  const std::size_t at = json.find(key);
+  ASSERT_NE(at, std::string::npos) << json;
+  EXPECT_EQ(to_double(json.substr(at + key.size(), json.find(',', at) - at - key.size())), max_after);
+  EXPECT_LT(max_after, max_all);  // the start-up step is outside the window
+}
+
+// The hysteresis scheduler from the command line: FES hands over below
+// fatigue_threshold and takes the knee back only at recovery_threshold, with
+// no stage structure (stage stays 0).
+TEST(KneeSimCsv, HysteresisSwitchesOnFatigueAndRecovery) {
+  const ProcessResult r = knee_sim({"--config", kPaper, "--set", "controller.scheduler.type=hysteresis", "--set",
+                                    "controller.scheduler.recovery_threshold=0.98"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Csv csv = parse_csv(r.out);
+  const std::size_t mode = column(csv, "mode"), mu_hat = column(csv, "fatigue_estimate"),
+                    stage = column(csv, "stage");
+  int changes = 0;
+  for (std::size_t i = 1; i < csv.rows.size(); ++i) {
+    EXPECT_EQ(csv.rows[i][stage], 0.0);
+    const double prev = csv.rows[i - 1][mode], now = csv.rows[i][mode];
+    if (now == prev) continue;
+    ++changes;
+    // μ̂ of the switching tick is the one the scheduler read.
+    if (now == 1.0) EXPECT_LT(csv.rows[i][mu_hat], 0.95) << "row " << i;
+    else EXPECT_GE(csv.rows[i][mu_hat], 0.98) << "row " << i;
+  }
+  EXPECT_GE(changes, 2);  // at least one rest and one return in 100 s
 }
 
 // ---- the motor's old name ------------------------------------------------------------------

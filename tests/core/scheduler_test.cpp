@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "kneectl/pdt_scheduler.hpp"
@@ -127,6 +128,62 @@ TEST(PdtScheduler, ValidateRejectsZeroPeriodAndBadThreshold) {
   c = {};
   c.fatigue_threshold = 1.5;
   EXPECT_STREQ(c.validate().field, "fatigue_threshold");
+}
+
+SchedulerConfig<double> hysteresis() {
+  SchedulerConfig<double> c{};
+  c.type = SchedulerType::hysteresis;
+  c.fatigue_threshold = 0.95;
+  c.recovery_threshold = 0.98;
+  return c;
+}
+
+// A triangle wave: μ falls 0.001 per tick from 0.9995 to 0.9005 and climbs
+// back; the half-step offset keeps every value clear of the thresholds.
+double triangle(std::uint64_t k) {
+  const std::uint64_t phase = k % 200;
+  return phase < 100 ? 0.9995 - 0.001 * double(phase) : 0.9005 + 0.001 * double(phase - 100);
+}
+
+TEST(HysteresisScheduler, SwitchesOnFatigueAndReturnsOnRecoveryOnly) {
+  // Below 0.95 first at phase 50 (0.9495), at or above 0.98 again first at
+  // phase 180 (0.9805): the band between the thresholds keeps the actuator
+  // that holds the knee, whichever way μ moves through it.
+  expect_switches(switches(hysteresis(), 399, triangle),
+                  {{50, Mode::motor}, {180, Mode::fes}, {250, Mode::motor}, {380, Mode::fes}});
+}
+
+TEST(HysteresisScheduler, HasNoDwellNoStagesAndStartsOnFes) {
+  const auto c = hysteresis();
+  EXPECT_EQ(PdtScheduler<double>(c).initial_mode(), Mode::fes);
+  EXPECT_EQ(PdtScheduler<double>(c).ticks_to_forced_fes(500), 0u);  // no boundary known in advance
+  // Tired for good: motor from the first tick, never a forced FES dwell.
+  expect_switches(switches(c, 10000, [](std::uint64_t) { return 0.5; }), {{0, Mode::motor}});
+  SchedulerState st{};
+  EXPECT_EQ(PdtScheduler<double>(c).decide(st, 5000, 1.0).stage, 0u);
+}
+
+TEST(HysteresisScheduler, NanNeverStimulates) {
+  const PdtScheduler<double> s(hysteresis());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  SchedulerState st{};
+  EXPECT_EQ(s.decide(st, 0, nan).mode, Mode::motor);  // working muscle: rested
+  EXPECT_EQ(s.decide(st, 1, nan).mode, Mode::motor);  // resting muscle: stays resting
+  EXPECT_EQ(s.decide(st, 2, 0.99).mode, Mode::fes);
+}
+
+TEST(HysteresisScheduler, ValidateNeedsRecoveryAboveFatigueThreshold) {
+  auto c = hysteresis();
+  EXPECT_TRUE(c.validate().ok());
+  c.recovery_threshold = 0.95;  // equal: would chatter
+  EXPECT_STREQ(c.validate().field, "recovery_threshold");
+  c.recovery_threshold = 1.01;
+  EXPECT_STREQ(c.validate().field, "recovery_threshold");
+  c.recovery_threshold = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_STREQ(c.validate().field, "recovery_threshold");
+  c = paper();
+  c.recovery_threshold = 0.5;  // ignored by pdt
+  EXPECT_TRUE(c.validate().ok());
 }
 
 }  // namespace

@@ -46,6 +46,12 @@ add_test(NAME regression_reproduction_doc_up_to_date
   COMMAND ${KNEECTL_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/make_reproduction.py
     --knee-sim $<TARGET_FILE:knee_sim> --check)
 
+# docs/strategies.md must be what scripts/make_strategies.py generates from
+# the current knee_sim (the strategy comparison, issue 12 item 4; table only).
+add_test(NAME regression_strategies_doc_up_to_date
+  COMMAND ${KNEECTL_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/make_strategies.py
+    --knee-sim $<TARGET_FILE:knee_sim> --check)
+
 # config/smooth_handover.yaml's figures (issue 12 item 2), in-process.
 kneectl_add_gtest(kneectl_smooth_handover_test smooth_handover_test.cpp)
 target_link_libraries(kneectl_smooth_handover_test PRIVATE kneectl::sim)
