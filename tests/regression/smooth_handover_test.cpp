@@ -74,5 +74,24 @@ TEST(SmoothHandover, HoldsTheIssue12Figures) {
               static_cast<unsigned long long>(smooth.mode_changes));
 }
 
+// config/smooth_tuned.yaml: smooth_handover.yaml with the FES gains that
+// knee_tune finds for ITAE in the hybrid run (docs/tuning.md). It holds the
+// issue's stretch target, max |e| <= 0.5 deg after the ramp (the paper's own
+// figure for its switches), and the four figures above.
+TEST(SmoothHandover, TunedConfigHoldsTheStretchTarget) {
+  const Figures paper = run("paper.yaml");
+  const Figures tuned = run("smooth_tuned.yaml");
+  EXPECT_LE(tuned.max_error_after_ramp_deg, 0.5);
+  EXPECT_LE(tuned.rms_error_deg, 0.5);
+  EXPECT_GE(tuned.fatigue_min_from_30s, 0.93);
+  EXPECT_GE(static_cast<double>(tuned.stimulated_ticks), 0.9 * static_cast<double>(paper.stimulated_ticks));
+  EXPECT_EQ(tuned.mode_changes, paper.mode_changes);
+  std::printf("tuned:  max|e| after ramp %.3f deg, RMS %.3f deg, mu min after 30 s %.4f, stimulated ticks %llu, "
+              "charge %.1f mA s, mode changes %llu\n",
+              tuned.max_error_after_ramp_deg, tuned.rms_error_deg, tuned.fatigue_min_from_30s,
+              static_cast<unsigned long long>(tuned.stimulated_ticks), tuned.charge_mA_s,
+              static_cast<unsigned long long>(tuned.mode_changes));
+}
+
 }  // namespace
 }  // namespace kneectl
