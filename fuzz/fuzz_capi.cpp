@@ -245,12 +245,13 @@ void check_command(const kneectl_params& p, bool stable, const kneectl_sample& i
   } else {
     // The inactive actuator is exactly 0.
     if (c.mode == KNEECTL_MODE_MOTOR) KNEECTL_FUZZ_CHECK(c.u_fes == 0.0f);
-    // Known finding F-capi-4: with a torque slew limit the motor torque
-    // ramps down in FES mode (after a clear that followed a damping torque,
-    // or at a switch from motor to FES) instead of being exactly 0; the
-    // harness then only asks that it does not grow.
+    // kneectl.h's one exception (was finding F-capi-4): with a torque slew
+    // limit the motor torque ramps down in FES mode (after a clear that
+    // followed a damping torque, or at a switch from motor to FES) instead of
+    // stepping to 0, because a step would break the limit the caller set; it
+    // must then not grow, in strict mode too.
     if (c.mode == KNEECTL_MODE_FES) {
-      if (!strict() && (c.status & KNEECTL_STATUS_TORQUE_RATE_LIMITED) != 0)
+      if ((c.status & KNEECTL_STATUS_TORQUE_RATE_LIMITED) != 0)
         KNEECTL_FUZZ_CHECK(std::fabs(c.motor_torque_Nm) <= std::fabs(previous_torque_Nm));
       else
         KNEECTL_FUZZ_CHECK(c.motor_torque_Nm == 0.0f);
