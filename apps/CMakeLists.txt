@@ -23,3 +23,8 @@ if(NLopt_FOUND AND TARGET NLopt::nlopt)
 else()
   message(STATUS "knee_tune: NLopt not found (install libnlopt-cxx-dev); knee_tune is not built")
 endif()
+
+# knee_sweep: grids and seeded Monte Carlo over config keys, in process (docs/sweep.md).
+add_executable(knee_sweep knee_sweep.cpp)
+target_link_libraries(knee_sweep PRIVATE kneectl::sweep CLI11::CLI11 kneectl_warnings)
+target_compile_definitions(knee_sweep PRIVATE KNEECTL_VERSION="${PROJECT_VERSION}")

@@ -20,6 +20,13 @@ if(TARGET kneectl_sim)
   target_link_libraries(kneectl_bench_csv PRIVATE kneectl_sim kneectl_warnings benchmark::benchmark)
 endif()
 
+# One knee_sweep scenario in process (needs src/'s kneectl_sweep): scenarios per core-second.
+if(TARGET kneectl_sweep)
+  add_executable(kneectl_bench_sweep bench_sweep.cpp)
+  target_link_libraries(kneectl_bench_sweep PRIVATE kneectl_sweep kneectl_warnings benchmark::benchmark)
+  target_compile_definitions(kneectl_bench_sweep PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # A plain program, no benchmark library, for callgrind: runs a piece of work
 # N times, so (count(2N) - count(N)) / N is the cost of one without start-up.
 add_executable(kneectl_instr instr_count.cpp bench_support.hpp)
@@ -29,7 +36,7 @@ target_link_libraries(kneectl_instr PRIVATE kneectl::core kneectl_warnings)
 # runs each (non-scaling) benchmark once. It checks nothing about speed
 # (performance is measured by scripts/bench.sh, never asserted in tests).
 if(KNEECTL_BUILD_TESTS)
-  foreach(_kneectl_bench IN ITEMS kneectl_bench_core kneectl_bench_cvode kneectl_bench_csv)
+  foreach(_kneectl_bench IN ITEMS kneectl_bench_core kneectl_bench_cvode kneectl_bench_csv kneectl_bench_sweep)
     if(TARGET ${_kneectl_bench})
       add_test(NAME ${_kneectl_bench}_smoke
         COMMAND ${_kneectl_bench} --benchmark_min_time=0 --benchmark_filter=^BM_)

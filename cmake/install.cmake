@@ -58,6 +58,9 @@ if(TARGET knee_sim)
   install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kneectl/config COMPONENT runtime
     FILES_MATCHING PATTERN "*.yaml")
 endif()
+if(TARGET knee_sweep)
+  install(TARGETS knee_sweep RUNTIME COMPONENT runtime)
+endif()
 
 # ---- Debian package: cpack -G DEB -----------------------------------------------------
 # One package with everything installed above, under /usr. Depends from

@@ -102,3 +102,14 @@ add_library(kneectl_sim STATIC
 add_library(kneectl::sim ALIAS kneectl_sim)
 target_include_directories(kneectl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kneectl_sim PUBLIC kneectl::core PRIVATE yaml-cpp kneectl_warnings)
+
+# kneectl_sweep: sweep files, seeded draws and the in-process runner behind
+# knee_sweep and the Python module (docs/sweep.md).
+find_package(Threads REQUIRED)
+add_library(kneectl_sweep STATIC sweep.cpp sweep.hpp)
+add_library(kneectl::sweep ALIAS kneectl_sweep)
+target_link_libraries(kneectl_sweep PUBLIC kneectl::sim Threads::Threads PRIVATE yaml-cpp kneectl_warnings)
+if(TARGET kneectl_cvode)
+  target_link_libraries(kneectl_sweep PRIVATE kneectl_cvode)
+  target_compile_definitions(kneectl_sweep PRIVATE KNEECTL_HAVE_CVODE=1)
+endif()

@@ -35,3 +35,13 @@ if(TARGET knee_tune)
     KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work")
 endif()
+
+# knee_sweep end to end and the sweep library's draws (docs/sweep.md).
+kneectl_add_gtest(knee_sweep_cli_tests knee_sweep_cli_test.cpp process.cpp)
+add_dependencies(knee_sweep_cli_tests knee_sweep knee_sim)
+target_link_libraries(knee_sweep_cli_tests PRIVATE kneectl::sweep)
+target_compile_definitions(knee_sweep_cli_tests PRIVATE
+  KNEE_SWEEP_PATH="$<TARGET_FILE:knee_sweep>"
+  KNEE_SIM_PATH="$<TARGET_FILE:knee_sim>"
+  KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work_sweep")

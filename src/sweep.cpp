@@ -1,0 +1,630 @@
+#include "sweep.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <mutex>
+#include <numbers>
+#include <set>
+#include <thread>
+
+#include "csv_writer.hpp"
+#include "run_metrics.hpp"
+#include "scenario_config.hpp"
+
+#if defined(KNEECTL_HAVE_CVODE)
+#include "cvode_stepper.hpp"
+#endif
+
+namespace kneectl {
+
+namespace {
+
+// A truncated draw is redrawn at most this often; load_sweep() refuses bounds
+// that keep less than kMinMass of the distribution, so with >= 1 % inside the
+// chance of running out is below 0.99^10000 ≈ 2e-44.
+constexpr int kMaxRedraws = 10'000;
+constexpr double kMinMass = 0.01;
+constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;  // as LoaderLimits
+
+std::string number_text(double v) {
+  std::array<char, 32> buf{};
+  const std::to_chars_result r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
+}
+
+// ---- reading the sweep file ------------------------------------------------------
+class SweepReader {
+ public:
+  SweepReader(std::string source, const SweepLimits& limits) : source_(std::move(source)), limits_(limits) {}
+
+  [[noreturn]] void fail(const YAML::Node* node, const std::string& path, const std::string& problem) const {
+    std::string out = source_;
+    if (node != nullptr && !node->Mark().is_null() && node->Mark().line >= 0)
+      out += ":" + std::to_string(node->Mark().line + 1);
+    if (!path.empty()) out += ": " + path;
+    out += ": " + problem;
+    for (char& c : out)
+      if (c == '\n' || c == '\r') c = ' ';
+    throw SweepError(out);
+  }
+
+  SweepSpec read(const std::string& text) {
+    if (text.size() > limits_.max_file_bytes)
+      fail(nullptr, "", "is larger than the " + std::to_string(limits_.max_file_bytes) + "-byte limit for a sweep file");
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);  // one document; Load asks the parser once, so it always ends
+    } catch (const YAML::Exception& e) {
+      std::string out = source_;
+      if (!e.mark.is_null() && e.mark.line >= 0) out += ":" + std::to_string(e.mark.line + 1);
+      throw SweepError(out + ": not valid YAML: " + e.msg);
+    }
+    if (!root.IsMap()) fail(&root, "", "expected a mapping with seed, samples and parameters");
+    SweepSpec spec;
+    spec.source = source_;
+    std::set<std::string> seen;
+    const YAML::Node* parameters = nullptr;
+    YAML::Node parameters_node, samples_node;
+    for (const auto& kv : root) {
+      const std::string name = scalar_key(kv.first, "");
+      if (!seen.insert(name).second) fail(&kv.first, name, "duplicate key");
+      if (name == "seed") {
+        spec.seed = count(kv.second, "seed", std::numeric_limits<std::uint64_t>::max());
+      } else if (name == "samples") {
+        samples_node = kv.second;
+        spec.samples = count(kv.second, "samples", limits_.max_scenarios);
+        if (spec.samples == 0) fail(&kv.second, "samples", "expected a whole number >= 1, got 0");
+      } else if (name == "parameters") {
+        parameters_node = kv.second;
+        parameters = &parameters_node;
+      } else {
+        fail(&kv.first, name, "unknown key; valid keys at the top level: seed, samples, parameters");
+      }
+    }
+    if (parameters == nullptr) fail(nullptr, "parameters", "required key is missing");
+    if (!parameters->IsMap() || parameters->size() == 0)
+      fail(parameters, "parameters", "expected a mapping of config key paths to {grid|normal|uniform|lognormal: ...}");
+    if (parameters->size() > limits_.max_parameters)
+      fail(parameters, "parameters", "more than " + std::to_string(limits_.max_parameters) + " parameters");
+    std::set<std::string> keys;
+    bool random = false;
+    for (const auto& kv : *parameters) {
+      SweepParameter p = parameter(kv.first, kv.second);
+      if (!keys.insert(p.key).second) fail(&kv.first, "parameters." + p.key, "duplicate key");
+      if (p.distribution == Distribution::grid) {
+        if (spec.grid_points > limits_.max_scenarios / p.grid.size())
+          fail(&kv.second, "parameters." + p.key,
+               "the grid has more than " + std::to_string(limits_.max_scenarios) + " points (the scenario limit)");
+        spec.grid_points *= p.grid.size();
+      } else {
+        random = true;
+      }
+      spec.parameters.push_back(std::move(p));
+    }
+    if (!random && spec.samples > 1)
+      fail(&samples_node, "samples",
+           "expected 1 (or no samples key) when no parameter is drawn at random: the draws would be identical");
+    if (spec.grid_points > limits_.max_scenarios / spec.samples)
+      fail(spec.samples > 1 ? &samples_node : nullptr, "samples",
+           "grid points x samples = " + std::to_string(spec.grid_points) + " x " + std::to_string(spec.samples) +
+               " is more than the limit of " + std::to_string(limits_.max_scenarios) + " scenarios");
+    return spec;
+  }
+
+ private:
+  std::string scalar_key(const YAML::Node& key, const std::string& prefix) const {
+    if (!key.IsScalar()) fail(&key, prefix, "expected a key name, got a collection as a key");
+    return key.Scalar();
+  }
+
+  std::uint64_t count(const YAML::Node& node, const std::string& path, std::uint64_t max) const {
+    const std::string expected = "expected a whole number in [0, " + std::to_string(max) + "]";
+    if (!node.IsScalar()) fail(&node, path, expected);
+    const std::string& t = node.Scalar();
+    std::uint64_t v = 0;
+    const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (t.empty() || ec != std::errc{} || ptr != t.data() + t.size() || v > max)
+      fail(&node, path, expected + ", got \"" + t.substr(0, 60) + "\"");
+    return v;
+  }
+
+  double number(const YAML::Node& node, const std::string& path) const {
+    if (!node.IsDefined() || node.IsNull()) fail(&node, path, "expected a finite number, got no value");
+    if (!node.IsScalar()) fail(&node, path, "expected a finite number, got a collection");
+    std::string_view t = node.Scalar();
+    if (!t.empty() && t.front() == '+') t.remove_prefix(1);
+    double v = 0.0;
+    const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (t.empty() || ec != std::errc{} || ptr != t.data() + t.size() || !std::isfinite(v))
+      fail(&node, path, "expected a finite number, got \"" + node.Scalar().substr(0, 60) + "\"");
+    return v;
+  }
+
+  // {name: {field: number, ...}} with exactly these fields.
+  std::array<double, 2> pair_of(const YAML::Node& node, const std::string& path, const char* f1, const char* f2) const {
+    if (!node.IsMap()) fail(&node, path, std::string("expected a mapping {") + f1 + ": ..., " + f2 + ": ...}");
+    std::array<double, 2> out{};
+    std::array<bool, 2> have{};
+    for (const auto& kv : node) {
+      const std::string name = scalar_key(kv.first, path);
+      const int i = name == f1 ? 0 : name == f2 ? 1 : -1;
+      if (i < 0) fail(&kv.first, path + "." + name, std::string("unknown key; valid keys: ") + f1 + ", " + f2);
+      if (have[i]) fail(&kv.first, path + "." + name, "duplicate key");
+      have[i] = true;
+      out[i] = number(kv.second, path + "." + name);
+    }
+    if (!have[0]) fail(&node, path + "." + f1, "required key is missing");
+    if (!have[1]) fail(&node, path + "." + f2, "required key is missing");
+    return out;
+  }
+
+  static double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::numbers::sqrt2); }
+
+  SweepParameter parameter(const YAML::Node& key, const YAML::Node& value) const {
+    SweepParameter p;
+    p.key = scalar_key(key, "parameters");
+    const std::string path = "parameters." + p.key;
+    p.line = key.Mark().is_null() ? 0 : static_cast<std::size_t>(key.Mark().line + 1);
+    if (!value.IsMap())
+      fail(&value, path, "expected a mapping with one of grid, normal, uniform, lognormal (and optional min, max)");
+    int kinds = 0;
+    std::set<std::string> seen;
+    const YAML::Node* min_node = nullptr;
+    YAML::Node min_n, max_n;
+    for (const auto& kv : value) {
+      const std::string name = scalar_key(kv.first, path);
+      const std::string sub = path + "." + name;
+      if (!seen.insert(name).second) fail(&kv.first, sub, "duplicate key");
+      if (name == "grid") {
+        ++kinds;
+        p.distribution = Distribution::grid;
+        if (!kv.second.IsSequence() || kv.second.size() == 0)
+          fail(&kv.second, sub, "expected a non-empty list of values, e.g. [0.9, 0.95]");
+        if (kv.second.size() > limits_.max_grid_values)
+          fail(&kv.second, sub, "more than " + std::to_string(limits_.max_grid_values) + " values");
+        std::set<std::string> values;
+        for (const YAML::Node& v : kv.second) {
+          if (!v.IsScalar()) fail(&v, sub, "expected single values in the list, got a collection");
+          if (!values.insert(v.Scalar()).second) fail(&v, sub, "the value \"" + v.Scalar().substr(0, 60) + "\" is listed twice");
+          p.grid.push_back(v.Scalar());
+        }
+      } else if (name == "normal") {
+        ++kinds;
+        p.distribution = Distribution::normal;
+        const auto [mean, sd] = pair_of(kv.second, sub, "mean", "sd");
+        if (!(sd > 0)) fail(&kv.second, sub + ".sd", "expected a finite number > 0, got " + number_text(sd));
+        p.a = mean;
+        p.b = sd;
+      } else if (name == "uniform") {
+        ++kinds;
+        p.distribution = Distribution::uniform;
+        const auto [lo, hi] = pair_of(kv.second, sub, "min", "max");
+        if (!(hi > lo)) fail(&kv.second, sub + ".max", "expected a number > min (" + number_text(lo) + ")");
+        p.a = lo;
+        p.b = hi;
+      } else if (name == "lognormal") {
+        ++kinds;
+        p.distribution = Distribution::lognormal;
+        const auto [median, sigma] = pair_of(kv.second, sub, "median", "sigma");
+        if (!(median > 0)) fail(&kv.second, sub + ".median", "expected a finite number > 0, got " + number_text(median));
+        if (!(sigma > 0)) fail(&kv.second, sub + ".sigma", "expected a finite number > 0, got " + number_text(sigma));
+        p.a = median;
+        p.b = sigma;
+      } else if (name == "min") {
+        p.min = number(kv.second, sub);
+        min_n = kv.second;
+        min_node = &min_n;
+      } else if (name == "max") {
+        p.max = number(kv.second, sub);
+        max_n = kv.second;
+      } else {
+        fail(&kv.first, sub, "unknown key; valid keys: grid, normal, uniform, lognormal, min, max");
+      }
+    }
+    if (kinds != 1)
+      fail(&value, path, kinds == 0 ? "expected one of grid, normal, uniform, lognormal"
+                                    : "expected only one of grid, normal, uniform, lognormal");
+    if (p.min && p.max && !(*p.max > *p.min))
+      fail(&max_n, path + ".max", "expected a number > min (" + number_text(*p.min) + ")");
+    const double lo = p.min.value_or(-std::numeric_limits<double>::infinity());
+    const double hi = p.max.value_or(std::numeric_limits<double>::infinity());
+    double mass = 1.0;
+    switch (p.distribution) {
+      case Distribution::grid:
+        if (p.min || p.max) {
+          for (const std::string& v : p.grid) {
+            double x = 0;
+            const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+            if (ec != std::errc{} || ptr != v.data() + v.size() || !(x >= lo && x <= hi))
+              fail(min_node != nullptr ? min_node : &value, path + ".grid",
+                   "the value \"" + v.substr(0, 60) + "\" is not a number within min/max");
+          }
+        }
+        return p;
+      case Distribution::normal:
+        mass = normal_cdf((hi - p.a) / p.b) - normal_cdf((lo - p.a) / p.b);
+        break;
+      case Distribution::lognormal:
+        mass = normal_cdf((std::log(hi) - std::log(p.a)) / p.b) -
+               (lo > 0 ? normal_cdf((std::log(lo) - std::log(p.a)) / p.b) : 0.0);
+        break;
+      case Distribution::uniform:
+        mass = std::max(0.0, std::min(hi, p.b) - std::max(lo, p.a)) / (p.b - p.a);
+        break;
+    }
+    if (!(mass >= kMinMass))
+      fail(&value, path, "min/max keep " + number_text(mass) + " of the distribution; at least " +
+                             number_text(kMinMass) + " is needed (draws outside are redrawn)");
+    return p;
+  }
+
+  std::string source_;
+  SweepLimits limits_;
+};
+
+std::string read_text(const std::string& path, std::size_t max_bytes, const char* what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto fail = [&](const std::string& problem) { throw SweepError(path + ": " + problem); };
+  if (!fs::exists(path, ec)) fail("cannot open: no such file");
+  if (!fs::is_regular_file(path, ec)) fail(std::string("is not a regular file; expected a ") + what);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail("cannot open for reading");
+  std::string text(max_bytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) fail("cannot read");
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > max_bytes)
+    fail("is larger than the " + std::to_string(max_bytes) + "-byte limit for a " + std::string(what));
+  return text;
+}
+
+std::string csv_cell(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"') out += "\"\"";
+    else if (c == '\n' || c == '\r') out += ' ';
+    else out += c;
+  }
+  return out + "\"";
+}
+
+std::string metric(double v) { return std::isfinite(v) ? number_text(v) : std::string(); }
+
+constexpr const char* kMetricColumns =
+    "status,reason,rows,rms_error_deg,max_abs_error_deg,max_abs_error_after_ramp_deg,ise_rad2_s,iae_rad_s,"
+    "itae_rad_s2,fatigue_min_in_window,fatigue_max_in_window,fatigue_end,stimulation_charge_mC,motor_energy_J,"
+    "fes_duty_fraction,max_abs_error_handover_deg,mode_switches,first_switch_t_s,fault,fault_t_s";
+
+std::string row_prefix(const ScenarioDraw& d) {
+  std::string out = std::to_string(d.index) + "," + std::to_string(d.seed);
+  for (const Override& o : d.values) out += "," + csv_cell(o.value);
+  return out;
+}
+
+// A row for a scenario that did not run: its reason and empty metrics.
+std::string failed_row(const ScenarioDraw& d, const char* status, const std::string& reason) {
+  return row_prefix(d) + "," + status + "," + csv_cell(reason) + ",0,,,,,,,,,,,,,,,,,\n";
+}
+
+struct FaultWatch {
+  int fault = 0;
+  double fault_t_s = std::numeric_limits<double>::quiet_NaN();
+};
+
+template <typename Stepper>
+RunResult run_scenario(const Scenario& scenario, Stepper& stepper, RunMetrics& metrics, FaultWatch& watch,
+                       CsvWriter* csv) {
+  ClosedLoop<double> loop(scenario.loop);
+  const auto sink = [&](const TickRecord<double>& record) {
+    const CsvRow row = make_csv_row(record);
+    if (csv != nullptr) csv->write_row(row);
+    metrics.add(row, record.tick, (record.command.status & status::mode_changed) != 0);
+    if (watch.fault == 0 && row.fault != 0) {
+      watch.fault = row.fault;
+      watch.fault_t_s = row.t_s;
+    }
+  };
+  if (!scenario.has_faults()) return loop.run(stepper, sink);
+  FaultInjector faults(scenario.faults);
+  return loop.run(stepper, sink, faults);
+}
+
+}  // namespace
+
+// ---- the generator --------------------------------------------------------------------
+namespace sweep_rng {
+
+std::uint64_t splitmix64(std::uint64_t& state) noexcept {
+  state += 0x9E3779B97F4A7C15ULL;
+  std::uint64_t z = state;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+std::uint64_t scenario_seed(std::uint64_t seed, std::uint64_t index) noexcept {
+  std::uint64_t s = seed;
+  const std::uint64_t a = splitmix64(s);
+  std::uint64_t t = a ^ index;
+  return splitmix64(t);
+}
+
+double uniform_open(std::uint64_t& state) noexcept {
+  // 53 random bits, centred in their interval: never 0, never 1.
+  return (static_cast<double>(splitmix64(state) >> 11) + 0.5) * 0x1.0p-53;
+}
+
+double standard_normal(std::uint64_t& state) noexcept {
+  // Box–Muller, one of the pair (a draw is a fixed number of generator steps).
+  const double u1 = uniform_open(state);
+  const double u2 = uniform_open(state);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+}  // namespace sweep_rng
+
+SweepSpec load_sweep_text(const std::string& text, const std::string& source_name, const SweepLimits& limits) {
+  return SweepReader(source_name, limits).read(text);
+}
+
+SweepSpec load_sweep(const std::string& path, const SweepLimits& limits) {
+  return load_sweep_text(read_text(path, limits.max_file_bytes, "sweep file"), path, limits);
+}
+
+ScenarioDraw draw_scenario(const SweepSpec& spec, std::uint64_t index) {
+  ScenarioDraw d;
+  d.index = index;
+  // Grid point g (the last grid parameter varies fastest), sample j. The
+  // random draws depend on (seed, j) only: sample j is the same patient at
+  // every grid point (common random numbers), so grid points compare on the
+  // same cohort.
+  const std::uint64_t j = index % spec.samples;
+  std::uint64_t g = index / spec.samples;
+  d.seed = sweep_rng::scenario_seed(spec.seed, j);
+  d.values.resize(spec.parameters.size());
+  for (std::size_t i = spec.parameters.size(); i-- > 0;) {
+    const SweepParameter& p = spec.parameters[i];
+    d.values[i].key_path = p.key;
+    if (p.distribution != Distribution::grid) continue;
+    d.values[i].value = p.grid[g % p.grid.size()];
+    g /= p.grid.size();
+  }
+  for (std::size_t i = 0; i < spec.parameters.size(); ++i) {
+    const SweepParameter& p = spec.parameters[i];
+    if (p.distribution == Distribution::grid) continue;
+    // Each parameter its own stream, so adding one leaves the others' draws alone.
+    std::uint64_t state = d.seed ^ (0xD1B54A32D192ED03ULL * (i + 1));
+    const double lo = p.min.value_or(-std::numeric_limits<double>::infinity());
+    const double hi = p.max.value_or(std::numeric_limits<double>::infinity());
+    double x = std::numeric_limits<double>::quiet_NaN();
+    bool inside = false;
+    for (int attempt = 0; attempt < kMaxRedraws && !inside; ++attempt) {
+      switch (p.distribution) {
+        case Distribution::normal: x = p.a + p.b * sweep_rng::standard_normal(state); break;
+        case Distribution::lognormal: x = p.a * std::exp(p.b * sweep_rng::standard_normal(state)); break;
+        case Distribution::uniform: x = p.a + (p.b - p.a) * sweep_rng::uniform_open(state); break;
+        case Distribution::grid: break;
+      }
+      inside = x >= lo && x <= hi;
+    }
+    if (!inside && d.failure.empty())
+      d.failure = p.key + ": no draw inside [min, max] in " + std::to_string(kMaxRedraws) + " tries";
+    d.values[i].value = inside ? number_text(x) : std::string();
+  }
+  return d;
+}
+
+SweepBase load_sweep_base(const std::string& config_path, const std::vector<Override>& overrides,
+                          const SweepSpec& spec) {
+  SweepBase base;
+  base.path = config_path;
+  base.overrides = overrides;
+  try {
+    base.text = read_text(config_path, kMaxConfigBytes, "config file");
+  } catch (const SweepError& e) {
+    throw ConfigError(config_path, "", 0, std::string(e.what()).substr(config_path.size() + 2));
+  }
+  static_cast<void>(load_scenario_text(base.text, base.path, base.overrides));  // the base alone
+  const std::span<const schema::Key> keys = schema::config_schema();
+  for (const SweepParameter& p : spec.parameters) {
+    const std::string where = spec.source + (p.line ? ":" + std::to_string(p.line) : std::string()) +
+                              ": parameters." + p.key + ": ";
+    const auto it = std::find_if(keys.begin(), keys.end(), [&p](const schema::Key& k) { return k.path == p.key; });
+    if (p.distribution != Distribution::grid && it != keys.end() && it->type != schema::Type::number &&
+        it->type != schema::Type::angle)
+      throw SweepError(where + "a random draw needs a number key; use grid for this one");
+    // Every key through the loader's own checks: unknown keys with their
+    // suggestion, and each grid value as --set would take it.
+    std::vector<std::string> values = p.grid;
+    if (values.empty()) values.push_back(number_text(p.distribution == Distribution::uniform ? 0.5 * (p.a + p.b) : p.a));
+    for (const std::string& v : values) {
+      std::vector<Override> o = base.overrides;
+      o.push_back({p.key, v});
+      try {
+        static_cast<void>(load_scenario_text(base.text, base.path, o));
+      } catch (const ConfigError& e) {
+        // Unknown keys and sections always stop the sweep; so does a grid
+        // value the key itself refuses. A rule between keys that this value
+        // breaks (with other draws it may not), or a random draw's centre
+        // out of range, is left to the rows.
+        const bool unknown = e.problem().rfind("unknown key", 0) == 0 ||
+                             e.problem().find("is a section") != std::string::npos;
+        if (unknown || (p.distribution == Distribution::grid && e.key_path() == p.key))
+          throw SweepError(where + e.problem());
+      }
+    }
+  }
+  return base;
+}
+
+std::string sweep_csv_header(const SweepSpec& spec) {
+  std::string out = "index,seed";
+  for (const SweepParameter& p : spec.parameters) out += "," + p.key;
+  return out + "," + kMetricColumns;
+}
+
+ScenarioOutcome run_sweep_scenario(const SweepBase& base, const SweepSpec& spec, std::uint64_t index,
+                                   const std::string& runs_dir) {
+  ScenarioOutcome out;
+  out.ok = false;
+  const ScenarioDraw d = draw_scenario(spec, index);
+  if (!d.failure.empty()) {
+    out.row = failed_row(d, "draw_failed", d.failure);
+    return out;
+  }
+  try {
+    std::vector<Override> overrides = base.overrides;
+    overrides.insert(overrides.end(), d.values.begin(), d.values.end());
+    const Scenario scenario = load_scenario_text(base.text, base.path, overrides);
+    RunMetrics metrics({scenario.reference_settled_s(), 30.0});
+    FaultWatch watch;
+    std::FILE* file = nullptr;
+    std::optional<CsvWriter> csv;
+    if (!runs_dir.empty()) {
+      const std::string path = runs_dir + "/scenario_" + std::to_string(index) + ".csv";
+      file = std::fopen(path.c_str(), "w");
+      if (file == nullptr) {
+        out.row = failed_row(d, "error", "cannot write " + path);
+        return out;
+      }
+      csv.emplace(file);
+      csv->write_header();
+    }
+    RunResult result;
+    std::string integrator_failure;
+    if (scenario.integrator == Integrator::rk4) {
+      Rk4Stepper<double> rk4{scenario.loop.substeps};
+      result = run_scenario(scenario, rk4, metrics, watch, csv ? &*csv : nullptr);
+    } else {
+#if defined(KNEECTL_HAVE_CVODE)
+      const std::optional<long> max_steps =
+          scenario.cvode_max_steps ? std::optional<long>(static_cast<long>(*scenario.cvode_max_steps)) : std::nullopt;
+      CvodeStepper cvode(scenario.cvode_rtol, scenario.cvode_atol, max_steps);
+      result = run_scenario(scenario, cvode, metrics, watch, csv ? &*csv : nullptr);
+      if (result.status == RunStatus::integrator_failed) integrator_failure = cvode.error_message();
+#else
+      if (file != nullptr) std::fclose(file);
+      out.row = failed_row(d, "error", "the cvode integrator is not built into this program");
+      return out;
+#endif
+    }
+    if (csv) {
+      const bool written = csv->flush();
+      csv.reset();
+      if (std::fclose(file) != 0 || !written) {
+        out.row = failed_row(d, "error", "cannot write the run's CSV to " + runs_dir);
+        return out;
+      }
+    }
+    const RunSummary s = metrics.summary();
+    std::string status = "completed";
+    std::string reason;
+    const double rate = scenario.rate_hz;
+    if (result.status == RunStatus::non_finite_state) {
+      status = "non_finite_state";
+      reason = "the plant state is not finite at t = " + number_text(static_cast<double>(result.failed_tick) / rate) + " s";
+    } else if (result.status == RunStatus::integrator_failed) {
+      status = "integrator_failed";
+      reason = "the integrator could not reach t = " + number_text(static_cast<double>(result.failed_tick) / rate) +
+               " s" + (integrator_failure.empty() ? "" : ": " + integrator_failure);
+    } else if (watch.fault != 0) {
+      status = "fault";
+      reason = "safety fault " + std::to_string(watch.fault) + " latched at t = " + number_text(watch.fault_t_s) +
+               " s (docs/safety.md)";
+    }
+    out.ok = status == "completed";
+    out.row = row_prefix(d) + "," + status + "," + csv_cell(reason) + "," + std::to_string(s.rows) + "," +
+              metric(s.rms_error_deg) + "," + metric(s.max_abs_error_deg) + "," +
+              metric(s.max_abs_error_after_ramp_deg) + "," + metric(s.ise_rad2_s) + "," + metric(s.iae_rad_s) + "," +
+              metric(s.itae_rad_s2) + "," + metric(s.fatigue_min_in_window) + "," + metric(s.fatigue_max_in_window) +
+              "," + metric(s.fatigue_end) + "," + metric(s.stimulation_charge_mC) + "," + metric(s.motor_energy_J) +
+              "," + metric(s.fes_duty_fraction) + "," + metric(s.max_abs_error_handover_deg) + "," +
+              std::to_string(s.switches.size()) + "," + (s.switches.empty() ? "" : number_text(s.switches[0].t_s)) +
+              "," + std::to_string(watch.fault) + "," + metric(watch.fault_t_s) + "\n";
+  } catch (const ConfigError& e) {
+    out.row = failed_row(d, "invalid", e.what());
+  } catch (const std::exception& e) {
+    out.row = failed_row(d, "error", e.what());
+  }
+  return out;
+}
+
+std::uint64_t shard_size(const SweepSpec& spec, const SweepOptions& options) noexcept {
+  const std::uint64_t n = spec.scenario_count();
+  if (options.shard_index >= n) return 0;
+  return (n - options.shard_index + options.shard_count - 1) / options.shard_count;
+}
+
+std::uint64_t run_sweep(const SweepBase& base, const SweepSpec& spec, const SweepOptions& options,
+                        const std::function<void(const std::string&)>& emit,
+                        const std::function<void(std::uint64_t, std::uint64_t)>& progress, double progress_period_s) {
+  const std::uint64_t total = shard_size(spec, options);
+  const unsigned jobs = static_cast<unsigned>(std::clamp<std::uint64_t>(options.jobs, 1, std::max<std::uint64_t>(total, 1)));
+  std::vector<std::optional<ScenarioOutcome>> done(total);
+  std::atomic<std::uint64_t> next{0};
+  std::mutex m;
+  std::condition_variable cv;
+  std::uint64_t finished = 0;
+  const auto work = [&] {
+    for (std::uint64_t k = next++; k < total; k = next++) {
+      ScenarioOutcome o =
+          run_sweep_scenario(base, spec, options.shard_index + k * options.shard_count, options.runs_dir);
+      {
+        const std::lock_guard<std::mutex> lock(m);
+        done[k] = std::move(o);
+        ++finished;
+      }
+      cv.notify_one();
+    }
+  };
+  std::vector<std::thread> threads;
+  for (unsigned i = 1; i < jobs; ++i) threads.emplace_back(work);
+  // With one job the caller's thread works too, and emits at the end.
+  if (jobs == 1) work();
+  std::uint64_t failed = 0;
+  std::uint64_t emitted = 0;
+  auto last_progress = std::chrono::steady_clock::now();
+  const auto period = std::chrono::duration<double>(progress_period_s);
+  while (emitted < total) {
+    std::vector<ScenarioOutcome> ready;
+    std::uint64_t finished_now = 0;
+    {
+      std::unique_lock<std::mutex> lock(m);
+      cv.wait_for(lock, std::chrono::duration_cast<std::chrono::steady_clock::duration>(period),
+                  [&] { return done[emitted].has_value(); });
+      while (emitted < total && done[emitted]) {
+        ready.push_back(std::move(*done[emitted]));
+        done[emitted].reset();
+        ++emitted;
+      }
+      finished_now = finished;
+    }
+    for (const ScenarioOutcome& o : ready) {
+      if (!o.ok) ++failed;
+      emit(o.row);
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (progress && now - last_progress >= period && emitted < total) {
+      progress(finished_now, total);
+      last_progress = now;
+    }
+  }
+  for (std::thread& t : threads) t.join();
+  if (progress) progress(total, total);
+  return failed;
+}
+
+}  // namespace kneectl
