@@ -45,3 +45,6 @@ target_compile_definitions(knee_sweep_cli_tests PRIVATE
   KNEE_SIM_PATH="$<TARGET_FILE:knee_sim>"
   KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work_sweep")
+add_test(NAME slurm_sweep_merge
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_test.sh $<TARGET_FILE:knee_sweep> ${PROJECT_SOURCE_DIR}
+    ${CMAKE_CURRENT_BINARY_DIR}/slurm_sweep)

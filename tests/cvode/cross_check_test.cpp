@@ -91,6 +91,29 @@ TEST(CrossCheck, PaperScenarioRk4AgreesWithCvode) {
   EXPECT_EQ(st.reinits, 10000);
 }
 
+// knee_sweep's opt-in fast setting (docs/sweep.md): simulation.substeps 2,
+// so the plant's RK4 and the controller's observer both take 2 steps per tick.
+// Against the default cvode run (its controller observing with 10 substeps,
+// as knee_sim --integrator cvode runs it) θ stays within the 1e-6 rad of
+// test 1 and the mode sequence is the same.
+TEST(CrossCheck, TwoSubstepsStayWithin1e6RadOfCvode) {
+  const kneectl::ClosedLoopConfig<double> reference_cfg{};
+  kneectl::ClosedLoopConfig<double> fast_cfg{};
+  fast_cfg.substeps = 2;
+  fast_cfg.controller.observer_substeps = 2;
+  kneectl::Rk4Stepper<double> rk4{fast_cfg.substeps};
+  CvodeStepper cvode;  // spec defaults
+  const Trajectory a = kneectl_test::record_run(fast_cfg, rk4);
+  const Trajectory b = kneectl_test::record_run(reference_cfg, cvode);
+  ASSERT_EQ(a.result.status, kneectl::RunStatus::completed);
+  ASSERT_EQ(b.result.status, kneectl::RunStatus::completed) << cvode.error_message();
+  ASSERT_EQ(a.modes, b.modes);
+  const double d_theta = max_abs_diff(a.theta_rad, b.theta_rad);
+  std::printf("paper scenario, rk4(2) with a 2-substep observer vs cvode: max|dtheta| %.3e rad\n", d_theta);
+  RecordProperty("max_abs_dtheta_rad", std::to_string(d_theta));
+  EXPECT_LE(d_theta, 1e-6);
+}
+
 void expect_fourth_order(const std::array<double, substep_ladder.size()>& errors, const char* what) {
   for (std::size_t i = 0; i + 1 < errors.size(); ++i) {
     ASSERT_GT(errors[i + 1], 0.0);
