@@ -22,6 +22,7 @@ configure_file(embedded_configs.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/embedded_conf
 
 function(kneectl_fuzz_link target source)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+  target_compile_definitions(${target} PRIVATE KNEECTL_FUZZ_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
   if(source MATCHES "^fuzz_capi")
     target_link_libraries(${target} PRIVATE kneectl::c kneectl_warnings)
   else()

@@ -42,7 +42,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
 
   try {
-    const kneectl::Scenario s = kneectl::load_scenario_text(std::string(base), "fuzz.yaml", overrides);
+    // Named as a file in config/, so the short configs' `extends: paper.yaml` finds paper.yaml.
+    const kneectl::Scenario s =
+        kneectl::load_scenario_text(std::string(base), KNEECTL_FUZZ_CONFIG_DIR "/fuzz.yaml", overrides);
     KNEECTL_FUZZ_CHECK(s.loop.controller.validate().ok());
     KNEECTL_FUZZ_CHECK(s.rate_hz > 0.0 && s.duration_s > 0.0);
   } catch (const kneectl::ConfigError& e) {

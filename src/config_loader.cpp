@@ -189,6 +189,11 @@ using schema::KeyAlias;
 using schema::Presence;
 using schema::Type;
 
+// `extends: base.yaml` (a path relative to the file) reads base.yaml first;
+// the file's own keys win. Chains are at most this many files long.
+constexpr const char* kExtendsKey = "extends";
+constexpr std::size_t kMaxExtendsChain = 8;
+
 // Tick counts must stay exact in a double (t_k = k / rate_hz).
 constexpr double kMaxTicks = 9007199254740992.0;  // 2^53
 // seconds · rate_hz within this relative distance of an integer is that integer
@@ -372,6 +377,7 @@ struct RawValue {
   std::size_t line = 0;
   bool from_override = false;
   std::string written_path;  // as given, when that was a deprecated alias
+  std::string file;          // the file that gave it, when another than the loader's (extends:)
 };
 
 // What a YAML node is, for the walk and its messages.
@@ -497,7 +503,9 @@ class Loader {
     throw ConfigError(source_, key_path, line, problem, from_override);
   }
   [[noreturn]] void fail_at(const std::string& key_path, const RawValue& v, const std::string& problem) const {
-    fail(v.written_path.empty() ? key_path : v.written_path, v.line, problem, v.from_override);
+    const std::string& path = v.written_path.empty() ? key_path : v.written_path;
+    if (!v.file.empty()) throw ConfigError(v.file, path, v.line, problem + " (" + extends_chain_ + ")");
+    fail(path, v.line, problem, v.from_override);
   }
   void warn(const std::string& key_path, std::size_t line, const std::string& problem, bool from_override) {
     warnings_.push_back(format_line(source_, key_path, line, problem, from_override));
@@ -547,6 +555,27 @@ class Loader {
   }
 
   [[nodiscard]] Scenario build();
+
+  // ---- extends: (read_chain below) --------------------------------------------------
+  struct Extends {
+    std::string path;  // as written, relative to the file that names it
+    std::size_t line = 0;
+  };
+  void set_extends(Extends e) { extends_ = std::move(e); }
+  [[nodiscard]] const std::optional<Extends>& extends() const { return extends_; }
+  [[nodiscard]] const std::string& source() const { return source_; }
+  [[nodiscard]] const LoaderLimits& limits() const { return limits_; }
+  // A file further up the chain: its values where this file and the nearer
+  // ones gave none. `chain` names the files for messages.
+  void adopt(Loader& layer, const std::string& chain) {
+    for (auto& [path, v] : layer.values_) {
+      if (values_.count(path) != 0) continue;
+      v.file = layer.source_;
+      values_.emplace(path, std::move(v));
+    }
+    warnings_.insert(warnings_.end(), layer.warnings_.begin(), layer.warnings_.end());
+    extends_chain_ = chain;
+  }
 
  private:
   // ---- typed reads ------------------------------------------------------------------
@@ -709,6 +738,8 @@ class Loader {
   Schema schema_;
   std::map<std::string, RawValue> values_;
   std::vector<std::string> warnings_;
+  std::optional<Extends> extends_;
+  std::string extends_chain_;  // "a.yaml extends b.yaml", once there is a chain
 };
 
 // ---- Walker ------------------------------------------------------------------------------
@@ -817,6 +848,13 @@ void Walker::node(NodeKind kind, const YAML::Mark& mark, const std::string& tag,
   f.want_key = true;
   const std::string path = f.key_path;
   const Schema& schema = loader_.schema();
+  if (stack_.size() == 1 && path == kExtendsKey) {
+    if (kind != NodeKind::scalar || text.empty())
+      fail(path, kind == NodeKind::null ? f.key_line : line,
+           "expected the file this one extends, a path relative to it, e.g. paper.yaml; got " + describe(kind, text));
+    loader_.set_extends({text, line});
+    return;
+  }
   if (schema.is_leaf(path)) {
     if (kind != NodeKind::scalar && kind != NodeKind::null)
       fail(path, line, "expected a single value, got " + describe(kind, text));
@@ -841,6 +879,13 @@ void Walker::node(NodeKind kind, const YAML::Mark& mark, const std::string& tag,
 void Walker::key(Frame& f, const YAML::Mark& mark, const std::string& name) {
   const std::size_t line = line_of(mark);
   const Schema& schema = loader_.schema();
+  if (mode_ == Mode::document && stack_.size() == 1 && name == kExtendsKey) {  // not a schema key: read_chain's
+    if (!f.seen.emplace(name, std::pair{line, name}).second) fail(name, line, "duplicate key");
+    f.want_key = false;
+    f.key_path = f.key_written = name;
+    f.key_line = line;
+    return;
+  }
   const std::string written = f.written_prefix.empty() ? name : f.written_prefix + "." + name;
   const auto [path, alias] = schema.resolve(written);
   const std::string current_name = path.substr(path.rfind('.') == std::string::npos ? 0 : path.rfind('.') + 1);
@@ -961,6 +1006,55 @@ std::string read_file(const std::string& path, const LoaderLimits& limits) {
   return text;
 }
 
+// The document of `loader`'s file, then the files its `extends:` chain names,
+// nearest first. A cycle or a chain longer than kMaxExtendsChain is an error
+// at the `extends:` line that closes or overruns it; every error from a file
+// up the chain names the chain.
+void read_chain(Loader& loader, const std::string& text, std::span<const Key> keys, std::span<const KeyAlias> aliases) {
+  namespace fs = std::filesystem;
+  loader.read_document(text);
+  std::vector<std::string> chain{loader.source()};
+  const auto chain_text = [&chain] {
+    std::string out;
+    for (const std::string& f : chain) out += (out.empty() ? "" : " extends ") + f;
+    return out;
+  };
+  std::optional<Loader::Extends> next = loader.extends();
+  while (next) {
+    const std::string from = chain.back();  // a copy: chain grows below
+    const std::string file = (fs::path(from).parent_path() / next->path).lexically_normal().string();
+    const auto fail = [&](const std::string& problem) {
+      throw ConfigError(from, kExtendsKey, next->line, problem);
+    };
+    const bool cycle = std::any_of(chain.begin(), chain.end(), [&file](const std::string& earlier) {
+      std::error_code ec;
+      return earlier == file || fs::equivalent(earlier, file, ec);
+    });
+    if (cycle) {
+      chain.push_back(file);
+      fail("makes a cycle: " + chain_text());
+    }
+    if (chain.size() >= kMaxExtendsChain) {
+      chain.push_back(file);
+      fail("a chain of more than " + std::to_string(kMaxExtendsChain) + " files: " + chain_text());
+    }
+    Loader layer(file, loader.limits(), keys, aliases);
+    std::string layer_text;
+    try {
+      layer_text = read_file(file, loader.limits());
+    } catch (const ConfigError& e) {
+      fail(in_quotes(next->path) + (file == next->path ? "" : " (" + file + ")") + ": " + e.problem());
+    }
+    chain.push_back(file);
+    try {
+      layer.read_document(layer_text);
+    } catch (const ConfigError& e) {
+      throw ConfigError(e.file(), e.key_path(), e.line(), e.problem() + " (" + chain_text() + ")");
+    }
+    loader.adopt(layer, chain_text());
+    next = layer.extends();
+  }
+}
 
 // ---- the key reference ------------------------------------------------------------
 std::string markdown_cell(std::string_view text) {
@@ -1047,7 +1141,7 @@ Scenario schema::load_with_schema(const std::string& text, const std::string& so
     throw ConfigError(source_name, "", 0,
                       "is larger than the " + std::to_string(limits.max_file_bytes) + "-byte limit for a config file");
   Loader loader(source_name, limits, keys, aliases);
-  loader.read_document(text);
+  read_chain(loader, text, keys, aliases);
   for (const Override& o : overrides) loader.apply(o);
   return loader.build();
 }
@@ -1085,6 +1179,12 @@ std::string config_reference_markdown() {
       "are in the key names; angles are given in degrees and used in radians. Rules\n"
       "between keys (a current above the threshold, times that are whole ticks at\n"
       "`simulation.rate_hz`) are checked after the keys and named by key path.\n"
+      "\n"
+      "A file may begin with `extends: base.yaml` (a path relative to the file):\n"
+      "base.yaml is read first and the file lists only its differences\n"
+      "(`config/fes_only.yaml`). The nearest file's value of a key wins, `--set`\n"
+      "wins over all; chains are at most 8 files, a cycle is an error, and an error\n"
+      "in a file up the chain names the chain.\n"
       "\n"
       "| Key | Type, unit | Default | Range | Description |\n"
       "|---|---|---|---|---|\n";

@@ -13,7 +13,8 @@ endif()
 
 kneectl_add_gtest(sim_library_tests config_loader_test.cpp run_metrics_test.cpp safety_property_test.cpp)
 target_link_libraries(sim_library_tests PRIVATE kneectl::sim)
-target_compile_definitions(sim_library_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(sim_library_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KNEECTL_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 
 # docs/config.md is generated from the schema table; fails when it is stale.
 add_test(NAME config_reference_doc_up_to_date

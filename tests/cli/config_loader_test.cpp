@@ -123,8 +123,11 @@ TEST(ConfigLoader, OverridesPassTheSameChecks) {
 
 TEST(ConfigLoader, SchedulerKeysOptionalOutsidePdt) {
   std::string text = "plant:\n";
-  // paper.yaml without the scheduler's dwell/period/threshold, as fes_only
-  std::string paper = read_text(kConfigDir / "fes_only.yaml");
+  // paper.yaml under fes_only without the scheduler's dwell/period/threshold
+  std::string paper = read_text(kConfigDir / "paper.yaml");
+  const std::size_t type_at = paper.find("type: pdt");
+  ASSERT_NE(type_at, std::string::npos);
+  paper.replace(type_at, 9, "type: fes_only");
   for (const char* key : {"    dwell_s:", "    period_s:", "    fatigue_threshold:"}) {
     const std::size_t at = paper.find(key);
     ASSERT_NE(at, std::string::npos);
@@ -431,6 +434,109 @@ TEST(ConfigLoader, AKeyHoldingALineBreakStillGivesOneLine) {
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("a\\x0ab"), std::string::npos) << e.what();
   }
+}
+
+// ---- extends: -------------------------------------------------------------------
+// A file of its own in a scratch directory under the build tree.
+fs::path extends_dir() {
+  const fs::path d = fs::path(KNEECTL_BINARY_DIR) / "extends";
+  fs::create_directories(d / "sub");
+  return d;
+}
+
+fs::path write(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+  return p;
+}
+
+std::string load_error(const fs::path& p) {
+  try {
+    static_cast<void>(kneectl::load_scenario(p.string()));
+  } catch (const kneectl::ConfigError& e) {
+    return e.what();
+  }
+  return "(loaded)";
+}
+
+TEST(ConfigExtends, ShortConfigsLoadAsPaperWithTheirDifferences) {
+  const kneectl::Scenario paper = kneectl::load_scenario((kConfigDir / "paper.yaml").string());
+  const kneectl::Scenario fes = kneectl::load_scenario((kConfigDir / "fes_only.yaml").string());
+  EXPECT_EQ(fes.loop.controller.scheduler.type, kneectl::SchedulerType::fes_only);
+  EXPECT_EQ(fes.loop.plant.shank.mass_kg, paper.loop.plant.shank.mass_kg);
+  EXPECT_EQ(fes.loop.controller.fes_pid.gains.kp, paper.loop.controller.fes_pid.gains.kp);
+  EXPECT_EQ(fes.source, (kConfigDir / "fes_only.yaml").string());
+  const kneectl::Scenario sine = kneectl::load_scenario((kConfigDir / "sine_tracking.yaml").string());
+  EXPECT_EQ(sine.loop.duration_ticks, 6000u);
+  EXPECT_EQ(sine.loop.controller.scheduler.type, kneectl::SchedulerType::pdt);
+  EXPECT_EQ(sine.loop.controller.motor_pid.gains.ki, paper.loop.controller.motor_pid.gains.ki);
+  // The short files are short.
+  for (const char* name : {"fes_only.yaml", "sine_tracking.yaml"}) {
+    const std::string text = read_text(kConfigDir / name);
+    EXPECT_LE(std::count(text.begin(), text.end(), '\n'), 12) << name;
+  }
+}
+
+TEST(ConfigExtends, NearestFileWinsAndPathsAreRelativeToTheFile) {
+  const fs::path d = extends_dir();
+  // The path is relative to the file that names it, not to the working directory.
+  const fs::path paper_from_sub = fs::relative(kConfigDir / "paper.yaml", d / "sub");
+  write(d / "sub" / "mid.yaml", "extends: " + paper_from_sub.string() + "\nplant:\n  shank:\n    mass_kg: 5\n");
+  write(d / "top.yaml", "extends: sub/mid.yaml\nplant:\n  shank:\n    mass_kg: 6\n    com_distance_m: 0.4\n");
+  const kneectl::Scenario s = kneectl::load_scenario((d / "top.yaml").string());
+  EXPECT_EQ(s.loop.plant.shank.mass_kg, 6.0);
+  EXPECT_EQ(s.loop.plant.shank.com_distance_m, 0.4);
+  EXPECT_EQ(s.loop.plant.shank.inertia_kgm2, 0.769);
+  const kneectl::Scenario m = kneectl::load_scenario((d / "sub" / "mid.yaml").string());
+  EXPECT_EQ(m.loop.plant.shank.mass_kg, 5.0);
+  // --set still wins over every file.
+  const kneectl::Scenario o = kneectl::load_scenario((d / "top.yaml").string(), {{"plant.shank.mass_kg", "7"}});
+  EXPECT_EQ(o.loop.plant.shank.mass_kg, 7.0);
+}
+
+TEST(ConfigExtends, ErrorsAreOneLineNamingTheChain) {
+  const fs::path d = extends_dir();
+  const std::string paper = read_text(kConfigDir / "paper.yaml");
+  std::string bad_kp = paper;
+  bad_kp.replace(bad_kp.find("kp: 1.87"), 8, "kp: abc ");
+  write(d / "bad_parent.yaml", bad_kp);
+  write(d / "child.yaml", "extends: bad_parent.yaml\n");
+  write(d / "cycle_a.yaml", "extends: cycle_b.yaml\n");
+  write(d / "cycle_b.yaml", "extends: ./cycle_a.yaml\n");
+  write(d / "self.yaml", "extends: self.yaml\n");
+  write(d / "missing.yaml", "extends: nowhere.yaml\n");
+  write(d / "empty.yaml", "extends:\n");
+  write(d / "list.yaml", "extends: [a.yaml]\n");
+  write(d / "twice.yaml", "extends: a.yaml\nextends: b.yaml\n");
+  write(d / "nested.yaml", "plant:\n  extends: paper.yaml\n");
+  std::string unknown = paper;
+  unknown.replace(unknown.find("mass_kg:"), 8, "mas_kg: ");
+  write(d / "unknown_parent.yaml", unknown);
+  write(d / "unknown_child.yaml", "extends: unknown_parent.yaml\n");
+  for (int i = 1; i <= 9; ++i) write(d / ("chain" + std::to_string(i) + ".yaml"), "extends: chain" + std::to_string(i + 1) + ".yaml\n");
+  write(d / "chain10.yaml", paper);
+  const std::string D = d.string() + "/";
+  const std::pair<const char*, std::string> cases[] = {
+      {"child.yaml", D + "bad_parent.yaml:63: controller.fes_pid.kp: expected a finite number, got \"abc\" (" + D +
+                         "child.yaml extends " + D + "bad_parent.yaml)"},
+      {"cycle_a.yaml", D + "cycle_b.yaml:1: extends: makes a cycle: " + D + "cycle_a.yaml extends " + D +
+                           "cycle_b.yaml extends " + D + "cycle_a.yaml"},
+      {"self.yaml", D + "self.yaml:1: extends: makes a cycle: " + D + "self.yaml extends " + D + "self.yaml"},
+      {"missing.yaml", D + "missing.yaml:1: extends: \"nowhere.yaml\" (" + D + "nowhere.yaml): cannot open"},
+      {"empty.yaml", D + "empty.yaml:1: extends: expected the file this one extends"},
+      {"list.yaml", D + "list.yaml:1: extends: expected the file this one extends"},
+      {"twice.yaml", D + "twice.yaml:2: extends: duplicate key"},
+      {"nested.yaml", D + "nested.yaml:2: plant.extends: unknown key"},
+      {"unknown_child.yaml", D + "unknown_parent.yaml:5: plant.shank.mas_kg: unknown key"},
+      {"chain1.yaml", D + "chain8.yaml:1: extends: a chain of more than 8 files: " + D + "chain1.yaml extends"},
+  };
+  for (const auto& [file, expected] : cases) {
+    const std::string e = load_error(d / file);
+    EXPECT_EQ(e.rfind(expected, 0), 0u) << file << ": " << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos) << file;
+  }
+  EXPECT_NE(load_error(d / "unknown_child.yaml").find("(" + D + "unknown_child.yaml extends " + D + "unknown_parent.yaml)"),
+            std::string::npos);
+  EXPECT_EQ(load_error(d / "chain3.yaml"), "(loaded)");  // 8 files: within the bound
 }
 
 }  // namespace
