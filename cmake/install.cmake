@@ -62,6 +62,9 @@ endif()
 if(TARGET knee_tune)  # built only with NLopt (apps/CMakeLists.txt)
   install(TARGETS knee_tune RUNTIME COMPONENT runtime)
 endif()
+if(TARGET knee_sweep)
+  install(TARGETS knee_sweep RUNTIME COMPONENT runtime)
+endif()
 
 # ---- Debian package: cpack -G DEB -----------------------------------------------------
 # One package with everything installed above, under /usr. Depends from

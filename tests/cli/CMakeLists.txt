@@ -13,7 +13,8 @@ endif()
 
 kneectl_add_gtest(sim_library_tests config_loader_test.cpp run_metrics_test.cpp safety_property_test.cpp)
 target_link_libraries(sim_library_tests PRIVATE kneectl::sim)
-target_compile_definitions(sim_library_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(sim_library_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  KNEECTL_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 
 # docs/config.md is generated from the schema table; fails when it is stale.
 add_test(NAME config_reference_doc_up_to_date
@@ -35,3 +36,16 @@ if(TARGET knee_tune)
     KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work")
 endif()
+
+# knee_sweep end to end and the sweep library's draws (docs/sweep.md).
+kneectl_add_gtest(knee_sweep_cli_tests knee_sweep_cli_test.cpp process.cpp)
+add_dependencies(knee_sweep_cli_tests knee_sweep knee_sim)
+target_link_libraries(knee_sweep_cli_tests PRIVATE kneectl::sweep)
+target_compile_definitions(knee_sweep_cli_tests PRIVATE
+  KNEE_SWEEP_PATH="$<TARGET_FILE:knee_sweep>"
+  KNEE_SIM_PATH="$<TARGET_FILE:knee_sim>"
+  KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work_sweep")
+add_test(NAME slurm_sweep_merge
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_test.sh $<TARGET_FILE:knee_sweep> ${PROJECT_SOURCE_DIR}
+    ${CMAKE_CURRENT_BINARY_DIR}/slurm_sweep)
