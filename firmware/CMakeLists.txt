@@ -67,13 +67,28 @@ set(KNEECTL_FW_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
 add_library(fw_kneectl_c STATIC ${KNEECTL_ROOT}/src/kneectl_c.cpp)
 target_link_libraries(fw_kneectl_c PUBLIC fw_core)
 
+# The patient parameter block (params_blob.h) and its CRC-32, same source as the host.
+add_library(fw_params_blob STATIC ${KNEECTL_ROOT}/src/params_blob.cpp)
+target_link_libraries(fw_params_blob PUBLIC fw_core)
+
+# Start-up: the test build's (semihosting: console and exit status) and the
+# product build's (no semihosting instruction anywhere).
 add_library(fw_startup OBJECT src/startup.cpp)
 target_link_libraries(fw_startup PUBLIC fw_core)
+target_compile_definitions(fw_startup PRIVATE KNEECTL_FW_SEMIHOSTING)
+add_library(fw_startup_product OBJECT src/startup.cpp)
+target_link_libraries(fw_startup_product PUBLIC fw_core)
 
 function(kneectl_fw_executable name)
-  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:fw_startup>)
+  cmake_parse_arguments(PARSE_ARGV 1 fw "PRODUCT" "" "")
+  if(fw_PRODUCT)
+    add_executable(${name} ${fw_UNPARSED_ARGUMENTS} $<TARGET_OBJECTS:fw_startup_product>)
+  else()
+    add_executable(${name} ${fw_UNPARSED_ARGUMENTS} $<TARGET_OBJECTS:fw_startup>)
+    target_compile_definitions(${name} PRIVATE KNEECTL_FW_SEMIHOSTING)
+  endif()
   set_target_properties(${name} PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${KNEECTL_FW_LINKER_SCRIPT})
-  target_link_libraries(${name} PRIVATE fw_core fw_kneectl_c)
+  target_link_libraries(${name} PRIVATE fw_core fw_kneectl_c fw_params_blob)
   target_link_options(${name} PRIVATE -T${KNEECTL_FW_LINKER_SCRIPT}
                       -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map -Wl,--print-memory-usage)
   add_custom_command(TARGET ${name} POST_BUILD
@@ -81,9 +96,27 @@ function(kneectl_fw_executable name)
 endfunction()
 
 # The whole paper closed loop (plant + controller), float.
-kneectl_fw_executable(fw src/paper_main.cpp)
+kneectl_fw_executable(fw src/paper_main.cpp src/hal_none.cpp)
 # The controller alone behind the C API, for the flash/RAM figures.
-kneectl_fw_executable(fw_ctrl_only src/ctrl_only_main.cpp)
+kneectl_fw_executable(fw_ctrl_only src/ctrl_only_main.cpp src/hal_none.cpp)
+
+# The firmware as firmware (issue 14, docs/firmware.md): SysTick tick, HAL,
+# watchdog, parameter block. fw_rt: test build, parameters from the flash
+# sector. fw_rt_default: the same with kneectl_default_params() (no blob
+# needed). fw_rt_cost: plus the supervisor measured on its own.
+# fw_rt_hang / fw_rt_fault: a tick that hangs or faults on purpose.
+# fw_rt_product: no semihosting, ticks forever.
+set(KNEECTL_FW_RT_SOURCES src/rt_main.cpp src/rt_tick.cpp src/hal_mps2_sim.cpp)
+kneectl_fw_executable(fw_rt ${KNEECTL_FW_RT_SOURCES})
+kneectl_fw_executable(fw_rt_default ${KNEECTL_FW_RT_SOURCES})
+target_compile_definitions(fw_rt_default PRIVATE KNEECTL_FW_DEFAULT_PARAMS)
+kneectl_fw_executable(fw_rt_cost ${KNEECTL_FW_RT_SOURCES} src/supervisor_probe.cpp)
+target_compile_definitions(fw_rt_cost PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_MEASURE_SUPERVISOR)
+kneectl_fw_executable(fw_rt_hang ${KNEECTL_FW_RT_SOURCES})
+target_compile_definitions(fw_rt_hang PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_HANG_AT_TICK=500)
+kneectl_fw_executable(fw_rt_fault ${KNEECTL_FW_RT_SOURCES})
+target_compile_definitions(fw_rt_fault PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_FAULT_AT_TICK=500)
+kneectl_fw_executable(fw_rt_product PRODUCT ${KNEECTL_FW_RT_SOURCES})
 
 # Every public header compiles for the target on its own: one TU per header.
 file(GLOB KNEECTL_PUBLIC_HEADERS CONFIGURE_DEPENDS
@@ -105,4 +138,4 @@ add_library(fw_header_check OBJECT ${header_tus})
 target_link_libraries(fw_header_check PRIVATE fw_core)
 
 # Exits with status 7: the exit path itself under test.
-kneectl_fw_executable(fw_exit_status src/exit_status_main.cpp)
+kneectl_fw_executable(fw_exit_status src/exit_status_main.cpp src/hal_none.cpp)

@@ -5,15 +5,24 @@
  * addresses, so .data is copied from its load address by the startup code
  * exactly as on a flash part.
  *
+ * The last 4 KiB of SSRAM1 (0x003FF000) is the patient parameter sector
+ * (params_blob.h): nothing is linked there; the test runs put a blob there
+ * with QEMU's generic loader (-device loader,file=…,addr=0x003FF000), as a
+ * programmer would write a flash sector.
+ *
  * No heap: there is no heap region and no `end` symbol, and nothing defines
  * _sbrk, so malloc (and anything that reaches it) fails to link. */
 MEMORY
 {
-  CODE (rx)  : ORIGIN = 0x00000000, LENGTH = 4M
+  CODE (rx)  : ORIGIN = 0x00000000, LENGTH = 4M - 4K
+  PARAMS (r) : ORIGIN = 0x003FF000, LENGTH = 4K
   RAM  (rwx) : ORIGIN = 0x20000000, LENGTH = 4M
 }
 
 ENTRY(Reset_Handler)
+
+__params_start = ORIGIN(PARAMS);
+__params_end = ORIGIN(PARAMS) + LENGTH(PARAMS);
 
 STACK_SIZE = DEFINED(STACK_SIZE) ? STACK_SIZE : 0x8000;
 

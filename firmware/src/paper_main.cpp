@@ -57,8 +57,12 @@ extern "C" int kneectl_fw_main() {
   }
   static kneectl::ClosedLoop<Scalar> loop(config);
   static kneectl_fw::PaperFigures<Scalar> figures = kneectl_fw::PaperFigures<Scalar>::for_config(config);
+  static kneectl_fw::TraceDigest trace;
   const kneectl::RunResult result = loop.run([](const kneectl::TickRecord<Scalar>& r) noexcept {
     figures.add(r);
+    const kneectl::Command<Scalar>& c = r.command;
+    trace.add(r.state[kneectl::state_index::theta], c.motor_torque_Nm, c.u_fes, c.current_mA,
+              static_cast<std::uint32_t>(c.mode), c.status, static_cast<std::uint32_t>(c.fault));
     if (r.tick < max_ticks) {
       g_theta[r.tick] = r.state[kneectl::state_index::theta];
       g_mode[r.tick] = static_cast<std::uint8_t>(r.command.mode);
@@ -68,6 +72,7 @@ extern "C" int kneectl_fw_main() {
 
   const auto put = [](const char* s) noexcept { sh::write(s); };
   kneectl_fw::write_figures(figures, put);
+  kneectl_fw::text::put_trace(put, trace);
   kneectl_fw::text::put_line_uint(put, "sizeof_controller_bytes", sizeof(kneectl::HybridController<Scalar>));
   kneectl_fw::text::put_line_uint(put, "sizeof_controller_state_bytes", sizeof(kneectl::ControllerState<Scalar>));
   kneectl_fw::text::put_line_uint(put, "sizeof_kneectl_controller_bytes", sizeof(kneectl_controller));

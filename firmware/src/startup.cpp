@@ -1,11 +1,24 @@
 // Minimal Cortex-M4F start-up for QEMU mps2-an386: vector table, FPU enable
 // before any floating-point instruction, .data copy, .bss zero, C++ static
-// constructors, kneectl_fw_main(), then the exit status goes to the host by semihosting.
-// Faults print their name and exit with status 2 instead of hanging.
+// constructors, kneectl_fw_main().
+//
+// Faults (HardFault, MemManage, BusFault, UsageFault, NMI, an unexpected
+// interrupt) first put the outputs in the safe state through the HAL
+// (kneectl_hal_disable_outputs(), hal.h), then report the fault to the HAL.
+// An NMI whose source is the watchdog is reported as the watchdog.
+// Test builds (KNEECTL_FW_SEMIHOSTING) then print the fault's name and end
+// the emulation with status 64 + source (KNEECTL_FW_FAULT_*), and main's
+// return value is the exit status. Product builds have no semihosting call
+// at all (a bkpt halts a board without a debugger): they wait, outputs off,
+// for the watchdog's reset.
 #include <cstddef>
 #include <cstdint>
 
+#include "kneectl_fw/hal.h"
+#include "mps2_an386.hpp"
+#if defined(KNEECTL_FW_SEMIHOSTING)
 #include "semihosting.hpp"
+#endif
 
 extern "C" {
 // Linker script symbols (mps2_an386.ld).
@@ -25,23 +38,46 @@ extern const InitFunction __init_array_end[];
 int kneectl_fw_main();
 [[noreturn]] void Reset_Handler();
 [[noreturn]] void kneectl_fw_start();
+[[noreturn]] void Default_Handler();
+// The tick (rt_tick.cpp) and the simulated plant's step (hal_mps2_sim.cpp);
+// an image without them gets Default_Handler, i.e. the fault path.
+void SysTick_Handler();
+void PendSV_Handler();
 }
+extern "C" [[gnu::weak]] void SysTick_Handler() { Default_Handler(); }
+extern "C" [[gnu::weak]] void PendSV_Handler() { Default_Handler(); }
 
 namespace {
 
-[[noreturn]] void fault(const char* name) noexcept {
+[[noreturn]] void fault(std::uint32_t source, std::uint32_t code, const char* name) noexcept {
+  kneectl_hal_disable_outputs();  // first: nothing below may run before the outputs are off
+  kneectl_hal_report_fault(source, code);
+#if defined(KNEECTL_FW_SEMIHOSTING)
   kneectl_fw::semihosting::write("FAULT ");
   kneectl_fw::semihosting::write(name);
   kneectl_fw::semihosting::write("\n");
-  kneectl_fw::semihosting::exit(2);
+  kneectl_fw::semihosting::exit(64 + static_cast<int>(source));
+#else
+  static_cast<void>(name);
+  for (;;) asm volatile("wfi");  // outputs off; the unkicked watchdog resets the board
+#endif
 }
 
-extern "C" [[noreturn]] void NMI_Handler() { fault("NMI"); }
-extern "C" [[noreturn]] void HardFault_Handler() { fault("HardFault"); }
-extern "C" [[noreturn]] void MemManage_Handler() { fault("MemManage"); }
-extern "C" [[noreturn]] void BusFault_Handler() { fault("BusFault"); }
-extern "C" [[noreturn]] void UsageFault_Handler() { fault("UsageFault"); }
-extern "C" [[noreturn]] void Default_Handler() { fault("unexpected interrupt"); }
+namespace hw = kneectl_fw::mps2;
+
+extern "C" [[noreturn]] void NMI_Handler() {
+  if (kneectl_hal_watchdog_fired() != 0) fault(KNEECTL_FW_FAULT_WATCHDOG, 0, "watchdog");
+  fault(KNEECTL_FW_FAULT_NMI, 0, "NMI");
+}
+extern "C" [[noreturn]] void HardFault_Handler() { fault(KNEECTL_FW_FAULT_HARDFAULT, hw::reg(hw::scb_hfsr), "HardFault"); }
+extern "C" [[noreturn]] void MemManage_Handler() { fault(KNEECTL_FW_FAULT_MEMMANAGE, hw::reg(hw::scb_cfsr), "MemManage"); }
+extern "C" [[noreturn]] void BusFault_Handler() { fault(KNEECTL_FW_FAULT_BUSFAULT, hw::reg(hw::scb_cfsr), "BusFault"); }
+extern "C" [[noreturn]] void UsageFault_Handler() { fault(KNEECTL_FW_FAULT_USAGEFAULT, hw::reg(hw::scb_cfsr), "UsageFault"); }
+extern "C" [[noreturn]] void Default_Handler() {
+  std::uint32_t ipsr = 0;
+  asm volatile("mrs %0, ipsr" : "=r"(ipsr));
+  fault(KNEECTL_FW_FAULT_UNEXPECTED_IRQ, ipsr & 0x1FFu, "unexpected interrupt");
+}
 
 using Handler = void (*)();
 
@@ -65,8 +101,8 @@ struct VectorTable {
         Default_Handler,  // SVCall
         Default_Handler,  // DebugMonitor
         nullptr,          // reserved
-        Default_Handler,  // PendSV
-        Default_Handler,  // SysTick
+        PendSV_Handler,
+        SysTick_Handler,
     },
 };
 
@@ -93,5 +129,12 @@ extern "C" [[noreturn]] void kneectl_fw_start() {
   for (std::uint32_t* dst = &__bss_start; dst < &__bss_end;) *dst++ = 0;
   for (const InitFunction* f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
   for (const InitFunction* f = __init_array_start; f < __init_array_end; ++f) (*f)();
-  kneectl_fw::semihosting::exit(kneectl_fw_main());
+  const int status = kneectl_fw_main();
+#if defined(KNEECTL_FW_SEMIHOSTING)
+  kneectl_fw::semihosting::exit(status);
+#else
+  static_cast<void>(status);
+  kneectl_hal_disable_outputs();
+  for (;;) asm volatile("wfi");
+#endif
 }

@@ -23,9 +23,11 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <numbers>
 
 #include "kneectl/closed_loop.hpp"
+#include "kneectl/params_blob.h"
 
 namespace kneectl_fw {
 
@@ -95,6 +97,25 @@ struct PaperFigures {
   }
 };
 
+// A CRC-32 over every tick's bits (float runs): θ of x_k, then the
+// command's torque, u, current, mode, status and fault. Two runs with the
+// same digest agree bit for bit on all of them at every tick (up to CRC
+// collisions). Printed as "trace_crc32 0x…" and "trace_ticks n".
+struct TraceDigest {
+  std::uint32_t crc = 0;
+  std::uint64_t ticks = 0;
+  void add(float theta_rad, float torque_Nm, float u_fes, float current_mA, std::uint32_t mode, std::uint32_t status,
+           std::uint32_t fault) noexcept {
+    const float f[4] = {theta_rad, torque_Nm, u_fes, current_mA};
+    const std::uint32_t w[3] = {mode, status, fault};
+    unsigned char bytes[sizeof f + sizeof w];
+    std::memcpy(bytes, f, sizeof f);
+    std::memcpy(bytes + sizeof f, w, sizeof w);
+    crc = kneectl_crc32(crc, bytes, sizeof bytes);
+    ++ticks;
+  }
+};
+
 namespace text {
 
 // Unsigned decimal.
@@ -146,6 +167,14 @@ void put_fixed(Put&& put, Scalar v, unsigned decimals) {
 }
 
 template <typename Put>
+void put_hex32(Put&& put, std::uint32_t v) {
+  char buf[11] = {'0', 'x'};
+  for (int i = 0; i < 8; ++i) buf[2 + i] = "0123456789abcdef"[(v >> (28 - 4 * i)) & 0xFu];
+  buf[10] = '\0';
+  put(buf);
+}
+
+template <typename Put>
 void put_line_uint(Put&& put, const char* key, std::uint64_t v) {
   put(key);
   put(" ");
@@ -159,6 +188,14 @@ void put_line_fixed(Put&& put, const char* key, Scalar v, unsigned decimals) {
   put(" ");
   put_fixed(put, v, decimals);
   put("\n");
+}
+
+template <typename Put>
+void put_trace(Put&& put, const TraceDigest& d) {
+  put("trace_crc32 ");
+  put_hex32(put, d.crc);
+  put("\n");
+  put_line_uint(put, "trace_ticks", d.ticks);
 }
 
 }  // namespace text

@@ -1,0 +1,58 @@
+// See supervisor_probe.hpp. The same calls, in the same order, as
+// HybridController::tick_impl makes on its SafetySupervisor: check_sample,
+// check_estimate, then limit (or safe_output while faulted).
+#include "supervisor_probe.hpp"
+
+#include <new>
+
+#include "kneectl/safety_supervisor.hpp"
+
+namespace kneectl_fw {
+namespace {
+
+alignas(kneectl::SafetySupervisor<float>) unsigned char g_storage[sizeof(kneectl::SafetySupervisor<float>)];
+kneectl::SafetySupervisor<float>* g_supervisor = nullptr;
+kneectl::SafetyState<float> g_state{};
+volatile float g_sink = 0.0f;
+
+}  // namespace
+
+void supervisor_probe_init(const kneectl_params& p) noexcept {
+  kneectl::SafetyConfig<float> c{};
+  c.max_current_mA = p.safety.max_current_mA;
+  c.max_torque_Nm = p.safety.max_torque_Nm;
+  c.max_torque_rate_Nm_s = p.safety.max_torque_rate_Nm_s;
+  c.theta_min_rad = p.safety.theta_min_rad;
+  c.theta_max_rad = p.safety.theta_max_rad;
+  c.theta_margin_rad = p.safety.theta_margin_rad;
+  c.max_speed_rad_s = p.safety.max_speed_rad_s;
+  c.max_step_rad = p.safety.max_step_rad;
+  c.max_repeated_samples = p.safety.max_repeated_samples;
+  c.max_missing_samples = p.safety.max_missing_samples;
+  c.max_missed_ticks = p.safety.max_missed_ticks;
+  c.fault_damping_Nm_s_rad = p.safety.fault_damping_Nm_s_rad;
+  const kneectl::StimulatorParams<float> st{p.stimulator.threshold_current_mA, p.stimulator.saturation_current_mA};
+  g_supervisor = ::new (static_cast<void*>(g_storage)) kneectl::SafetySupervisor<float>(c, st, 1.0f / p.rate_hz);
+  g_state = kneectl::SafetyState<float>{};
+}
+
+[[gnu::noinline]] void supervisor_probe(const kneectl_sample& in, const kneectl_command& cmd) noexcept {
+  if (g_supervisor == nullptr) return;
+  const kneectl::SafetySupervisor<float>& sup = *g_supervisor;
+  kneectl::SensorSample<float> s{};
+  s.theta_rad = in.theta_rad;
+  s.sequence = in.sequence;
+  s.has_sequence = in.has_sequence != 0u;
+  s.missed_ticks = in.missed_ticks;
+  s.emergency_stop = in.emergency_stop != 0u;
+  std::uint32_t bits = sup.check_sample(g_state, s, cmd.tick);
+  sup.check_estimate(g_state, cmd.fatigue_estimate, cmd.tick);
+  const kneectl::SafeOutput<float> out =
+      g_state.faulted() ? sup.safe_output(g_state)
+                        : sup.limit(g_state, cmd.motor_torque_Nm, cmd.u_fes, in.theta_rad,
+                                    kneectl::SafetySupervisor<float>::elapsed_ticks(s), cmd.tick);
+  bits |= out.status;
+  g_sink = out.motor_torque_Nm + out.current_mA + static_cast<float>(bits);
+}
+
+}  // namespace kneectl_fw
