@@ -12,8 +12,9 @@
 # 0.x releases may break the ABI at each minor version (the package's version
 # file says SameMinorVersion), so the SONAME carries major.minor.
 set(KNEECTL_C_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-add_library(kneectl_c STATIC kneectl_c.cpp)
-add_library(kneectl_c_shared SHARED kneectl_c.cpp)
+# params_blob.cpp: the patient parameter block (include/kneectl/params_blob.h).
+add_library(kneectl_c STATIC kneectl_c.cpp params_blob.cpp)
+add_library(kneectl_c_shared SHARED kneectl_c.cpp params_blob.cpp)
 # Only the kneectl_* functions are exported from the shared library; Eigen and
 # libstdc++ template instances stay local (kneectl.h carries no visibility
 # macros, so a version script rather than -fvisibility=hidden).

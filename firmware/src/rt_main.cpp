@@ -157,6 +157,7 @@ extern "C" int kneectl_fw_main() {
   g_figures.finish(result);
   kneectl_fw::write_figures(g_figures, put);
   text::put_trace(put, g_trace);
+  text::put_line_uint(put, "sizeof_controller_bytes", sizeof(kneectl::HybridController<float>));
   text::put_line_uint(put, "rt_ticks", s.ticks);
   text::put_line_uint(put, "rt_overruns", s.overruns);
   text::put_line_uint(put, "rt_missed_ticks", s.missed_ticks);

@@ -5,14 +5,15 @@
 # The host side of the comparison is always built.
 add_executable(fw_host_reference fw_host_reference.cpp)
 target_include_directories(fw_host_reference PRIVATE ${PROJECT_SOURCE_DIR}/firmware/include)
-target_link_libraries(fw_host_reference PRIVATE kneectl::core kneectl_warnings)
+target_link_libraries(fw_host_reference PRIVATE kneectl::core kneectl::c kneectl_warnings)
 
 find_program(KNEECTL_ARM_GXX arm-none-eabi-g++)
 find_program(KNEECTL_ARM_NM arm-none-eabi-nm)
 find_program(KNEECTL_ARM_SIZE arm-none-eabi-size)
 find_program(KNEECTL_QEMU_ARM qemu-system-arm)
-if(NOT KNEECTL_ARM_GXX OR NOT KNEECTL_ARM_NM OR NOT KNEECTL_ARM_SIZE OR NOT KNEECTL_QEMU_ARM)
-  message(STATUS "kneectl: firmware tests disabled: need arm-none-eabi-g++, -nm, -size and qemu-system-arm "
+find_program(KNEECTL_ARM_OBJDUMP arm-none-eabi-objdump)
+if(NOT KNEECTL_ARM_GXX OR NOT KNEECTL_ARM_NM OR NOT KNEECTL_ARM_SIZE OR NOT KNEECTL_ARM_OBJDUMP OR NOT KNEECTL_QEMU_ARM)
+  message(STATUS "kneectl: firmware tests disabled: need arm-none-eabi-g++, -nm, -size, -objdump and qemu-system-arm "
                  "(scripts/install_deps.sh installs them)")
   return()
 endif()
@@ -29,6 +30,10 @@ set(KNEECTL_FW_ELF ${KNEECTL_FW_BINARY_DIR}/fw.elf)
 set(KNEECTL_FW_CTRL_ELF ${KNEECTL_FW_BINARY_DIR}/fw_ctrl_only.elf)
 set(KNEECTL_FW_EXIT_ELF ${KNEECTL_FW_BINARY_DIR}/fw_exit_status.elf)
 set(KNEECTL_FW_CAPI_LIB ${KNEECTL_FW_BINARY_DIR}/libfw_kneectl_c.a)
+set(KNEECTL_FW_RT_ELFS)
+foreach(rt IN ITEMS fw_rt fw_rt_default fw_rt_cost fw_rt_hang fw_rt_fault fw_rt_product)
+  list(APPEND KNEECTL_FW_RT_ELFS ${KNEECTL_FW_BINARY_DIR}/${rt}.elf)
+endforeach()
 # Warnings are errors in the cross build exactly when they are in this one.
 if(CMAKE_COMPILE_WARNING_AS_ERROR)
   set(kneectl_fw_warning_as_error ON)
@@ -49,6 +54,7 @@ ExternalProject_Add(kneectl_firmware
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON
   BUILD_BYPRODUCTS ${KNEECTL_FW_CAPI_LIB} ${KNEECTL_FW_ELF} ${KNEECTL_FW_CTRL_ELF} ${KNEECTL_FW_EXIT_ELF}
+                   ${KNEECTL_FW_RT_ELFS}
   USES_TERMINAL_BUILD ON)
 
 set(fw_dir ${CMAKE_CURRENT_SOURCE_DIR})
@@ -84,3 +90,73 @@ add_test(NAME firmware_controller_size
 set_tests_properties(firmware_paper_qemu firmware_matches_host firmware_ctrl_only_qemu
   firmware_exit_status_propagates firmware_no_heap_no_double firmware_controller_size
   PROPERTIES LABELS firmware)
+
+# ---- issue 14: the firmware as firmware (docs/firmware.md) --------------------
+# Every fw_rt* run is under -icount shift=7: 128 ns of virtual time per
+# instruction (a 10 ms tick has room for 78,125), idle time skipped.
+set(fw_icount_shift 7)
+set(fw_rt_out ${CMAKE_CURRENT_BINARY_DIR})
+# The paper scenario through the SysTick interrupt path, default parameters.
+add_test(NAME firmware_rt_paper_qemu
+  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_default.elf
+          -DOUTPUT=${fw_rt_out}/fw_rt_default_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
+          "-DEXPECT_TEXTS=rt run ok|rt_overruns 0|rt_missed_ticks 0|kneectl-figures-end" -P ${fw_dir}/run_qemu.cmake)
+set_tests_properties(firmware_rt_paper_qemu PROPERTIES FIXTURES_SETUP firmware_rt_output TIMEOUT 300)
+# Same figures as the host double run (the tolerances of issue 6) ...
+add_test(NAME firmware_rt_matches_host
+  COMMAND fw_host_reference --compare ${fw_rt_out}/fw_rt_default_output.txt)
+# ... and the same bits at every tick as the loop in main (fw.elf).
+add_test(NAME firmware_rt_same_bits_as_main_loop
+  COMMAND fw_host_reference --same-trace ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt
+          ${fw_rt_out}/fw_rt_default_output.txt)
+set_tests_properties(firmware_rt_matches_host PROPERTIES FIXTURES_REQUIRED firmware_rt_output)
+set_tests_properties(firmware_rt_same_bits_as_main_loop PROPERTIES
+  FIXTURES_REQUIRED "firmware_rt_output;firmware_paper_output")
+
+# A tick that hangs on purpose at tick 500: the watchdog (NMI) takes the
+# outputs to 0 N·m / 0 mA (they were live: 20 mA of stimulation before).
+add_test(NAME firmware_rt_watchdog_safe_state
+  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_hang.elf
+          -DOUTPUT=${fw_rt_out}/fw_rt_hang_output.txt -DEXPECT_STATUS=66 -DICOUNT_SHIFT=${fw_icount_shift}
+          "-DEXPECT_TEXTS=hal_fault source 2 code 0 sample 500|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|hal_actuators level 0.000000|FAULT watchdog"
+          -P ${fw_dir}/run_qemu.cmake)
+# A tick that executes an undefined instruction at tick 500: HardFault, safe first.
+add_test(NAME firmware_rt_hardfault_safe_state
+  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_fault.elf
+          -DOUTPUT=${fw_rt_out}/fw_rt_fault_output.txt -DEXPECT_STATUS=67 -DICOUNT_SHIFT=${fw_icount_shift}
+          "-DEXPECT_TEXTS=hal_fault source 3|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|FAULT HardFault"
+          -P ${fw_dir}/run_qemu.cmake)
+
+# Instructions per tick (icount_report.cmake). Bounds from the measurement at
+# issue 14 (see docs/firmware.md): controller + supervisor worst tick 961
+# instructions, bound 1,200 (+25 %); supervisor alone 153, bound 200 (+30 %);
+# whole SysTick handler of fw_rt_default worst tick measured there, bound
+# 1,500. The issue's target, 5,000, is checked as well.
+add_test(NAME firmware_rt_cost_qemu
+  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_cost.elf
+          -DOUTPUT=${fw_rt_out}/fw_rt_cost_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
+          "-DEXPECT_TEXTS=rt run ok|rt_sup_max_counts" -P ${fw_dir}/run_qemu.cmake)
+set_tests_properties(firmware_rt_cost_qemu PROPERTIES FIXTURES_SETUP firmware_rt_cost_output TIMEOUT 300)
+add_test(NAME firmware_rt_instructions_per_tick
+  COMMAND ${CMAKE_COMMAND} "-DOUTPUTS=${fw_rt_out}/fw_rt_default_output.txt$<SEMICOLON>${fw_rt_out}/fw_rt_cost_output.txt"
+          -DICOUNT_SHIFT=${fw_icount_shift} "-DBOUNDS=ctrl=1200$<SEMICOLON>sup=200$<SEMICOLON>isr=1500" -DTARGET=5000
+          -P ${fw_dir}/icount_report.cmake)
+set_tests_properties(firmware_rt_instructions_per_tick PROPERTIES
+  FIXTURES_REQUIRED "firmware_rt_output;firmware_rt_cost_output")
+
+# The product image: no semihosting instruction, its flash and RAM.
+add_test(NAME firmware_rt_product_no_semihosting
+  COMMAND ${CMAKE_COMMAND} -DOBJDUMP=${KNEECTL_ARM_OBJDUMP} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf
+          -P ${fw_dir}/check_no_semihosting.cmake)
+add_test(NAME firmware_rt_product_size
+  COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf
+          -DOBJECT=${KNEECTL_FW_CAPI_LIB} -DFLASH_BUDGET=40960 -DRAM_BUDGET=4096 -P ${fw_dir}/size_report.cmake)
+add_test(NAME firmware_rt_no_heap_no_double
+  COMMAND ${CMAKE_COMMAND} -DNM=${KNEECTL_ARM_NM}
+          "-DELFS=${KNEECTL_FW_BINARY_DIR}/fw_rt_default.elf$<SEMICOLON>${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf"
+          -P ${fw_dir}/check_elf.cmake)
+
+set_tests_properties(firmware_rt_paper_qemu firmware_rt_matches_host firmware_rt_same_bits_as_main_loop
+  firmware_rt_watchdog_safe_state firmware_rt_hardfault_safe_state firmware_rt_cost_qemu
+  firmware_rt_instructions_per_tick firmware_rt_product_no_semihosting firmware_rt_product_size
+  firmware_rt_no_heap_no_double PROPERTIES LABELS firmware)

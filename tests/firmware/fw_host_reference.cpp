@@ -7,6 +7,10 @@
 //   within 1 tick, RMS error within 0.05°, fatigue band (min and max over
 //   t ≥ 30 s) and final fatigue within 1e-3, the C API run on the target
 //   bit-identical to the C++ run there, the controller within its 768 B.
+// With --same-trace A B (issue 14): two firmware outputs (e.g. the run in
+// main and the run through the SysTick interrupt path) must have the same
+// trace_crc32 over all trace_ticks, i.e. the same bits at every tick, and the
+// same figures; the host float run's digest is printed next to them.
 // Exit 0 when all hold, 1 otherwise, 2 on usage or unreadable input.
 #include <cmath>
 #include <cstdint>
@@ -36,6 +40,19 @@ kneectl_fw::PaperFigures<Scalar> run_paper() {
   auto figures = kneectl_fw::PaperFigures<Scalar>::for_config(config);
   figures.finish(loop.run([&figures](const kneectl::TickRecord<Scalar>& r) { figures.add(r); }));
   return figures;
+}
+
+// The host float run's trace digest (paper_figures.hpp).
+kneectl_fw::TraceDigest host_float_trace() {
+  const kneectl::ClosedLoopConfig<float> config{};
+  kneectl::ClosedLoop<float> loop(config);
+  kneectl_fw::TraceDigest d;
+  loop.run([&d](const kneectl::TickRecord<float>& r) {
+    const kneectl::Command<float>& c = r.command;
+    d.add(r.state[kneectl::state_index::theta], c.motor_torque_Nm, c.u_fes, c.current_mA,
+          static_cast<std::uint32_t>(c.mode), c.status, static_cast<std::uint32_t>(c.fault));
+  });
+  return d;
 }
 
 // The firmware's text: "key value" lines and "switch tick from to" lines.
@@ -119,6 +136,44 @@ struct Checker {
   }
 };
 
+// --same-trace: see the file comment.
+int same_trace(const char* program, const char* a_path, const char* b_path) {
+  std::ifstream a_in(a_path);
+  std::ifstream b_in(b_path);
+  if (!a_in || !b_in) {
+    std::fprintf(stderr, "%s: cannot read %s or %s\n", program, a_path, b_path);
+    return 2;
+  }
+  const Parsed a = parse(a_in);
+  const Parsed b = parse(b_in);
+  const auto value = [](const Parsed& p, const char* key) {
+    const auto it = p.values.find(key);
+    return it == p.values.end() ? std::string() : it->second;
+  };
+  const kneectl_fw::TraceDigest host = host_float_trace();
+  char host_crc[16];
+  std::snprintf(host_crc, sizeof host_crc, "0x%08x", static_cast<unsigned>(host.crc));
+  std::printf("trace_crc32 %s (%s ticks) %s\n", value(a, "trace_crc32").c_str(), value(a, "trace_ticks").c_str(), a_path);
+  std::printf("trace_crc32 %s (%s ticks) %s\n", value(b, "trace_crc32").c_str(), value(b, "trace_ticks").c_str(), b_path);
+  std::printf("trace_crc32 %s (%llu ticks) host float run (information: the target's libm may round differently)\n",
+              host_crc, static_cast<unsigned long long>(host.ticks));
+  bool ok = !value(a, "trace_crc32").empty() && value(a, "trace_crc32") == value(b, "trace_crc32") &&
+            !value(a, "trace_ticks").empty() && value(a, "trace_ticks") == value(b, "trace_ticks");
+  const char* keys[] = {"run_status", "ticks_recorded", "rms_error_deg", "fatigue_min_after_30s",
+                        "fatigue_max_after_30s", "fatigue_end", "max_error_after_ramp_deg", "switches"};
+  for (const char* key : keys) {
+    if (value(a, key).empty() || value(a, key) != value(b, key)) {
+      std::printf("FAIL  %s: %s vs %s\n", key, value(a, key).c_str(), value(b, key).c_str());
+      ok = false;
+    }
+  }
+  if (a.switches.size() != b.switches.size()) ok = false;
+  for (std::size_t i = 0; ok && i < a.switches.size(); ++i)
+    ok = a.switches[i].tick == b.switches[i].tick && a.switches[i].to == b.switches[i].to;
+  std::printf(ok ? "same bits at every tick\n" : "the two runs DIFFER\n");
+  return ok ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -128,8 +183,9 @@ int main(int argc, char** argv) {
   std::printf("host double run:\n");
   kneectl_fw::write_figures(host, put);
   if (argc == 1) return 0;
+  if (argc == 4 && std::string(argv[1]) == "--same-trace") return same_trace(argv[0], argv[2], argv[3]);
   if (argc != 3 || std::string(argv[1]) != "--compare") {
-    std::fprintf(stderr, "usage: %s [--compare FIRMWARE_OUTPUT]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s [--compare FIRMWARE_OUTPUT | --same-trace OUTPUT_A OUTPUT_B]\n", argv[0]);
     return 2;
   }
   std::ifstream in(argv[2]);
@@ -156,7 +212,9 @@ int main(int argc, char** argv) {
     std::printf("info  %-26s firmware %.5f  host double %.5f  (reported, no tolerance in the spec)\n",
                 "max_error_after_ramp_deg", max_error, host.max_error_after_ramp_deg);
   c.equal("switches_dropped", 0);
-  c.equal("capi_matches_cpp", 1);
+  // The interrupt-path firmware (fw_rt*, issue 14) runs only the C API; its
+  // identity with the C++ loop is --same-trace's check.
+  if (fw.values.count("rt_ticks") == 0) c.equal("capi_matches_cpp", 1);
   c.at_most("sizeof_controller_bytes", controller_budget_bytes);
 
   if (host.switches_dropped != 0 || fw.switches.size() != host.switch_count) {

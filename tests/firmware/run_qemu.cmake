@@ -2,6 +2,12 @@
 # firmware printed to OUTPUT, echoes it, reports the wall time and checks the
 # exit status (carried by semihosting SYS_EXIT / SYS_EXIT_EXTENDED).
 #   cmake -DQEMU=… -DELF=… -DOUTPUT=… [-DEXPECT_STATUS=0] [-DEXPECT_TEXT=…] [-DTIMEOUT=…] -P run_qemu.cmake
+# Issue 14 additions:
+#   -DICOUNT_SHIFT=N    run with -icount shift=N,align=off,sleep=off (each
+#                       instruction is 2^N ns of virtual time; idle time is
+#                       skipped, so 100 s of 10 ms ticks take seconds)
+#   -DPARAMS_BLOB=file  load file into the parameter sector (0x003FF000)
+#   -DEXPECT_TEXTS=a|b  each of these texts must appear in the output
 foreach(var QEMU ELF OUTPUT)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "run_qemu.cmake: -D${var}= is required")
@@ -17,6 +23,16 @@ if(NOT EXISTS "${ELF}")
   message(FATAL_ERROR "run_qemu.cmake: ${ELF} does not exist (was the firmware built?)")
 endif()
 file(REMOVE "${OUTPUT}")
+set(extra_args "")
+if(DEFINED ICOUNT_SHIFT)
+  list(APPEND extra_args -icount "shift=${ICOUNT_SHIFT},align=off,sleep=off")
+endif()
+if(DEFINED PARAMS_BLOB)
+  if(NOT EXISTS "${PARAMS_BLOB}")
+    message(FATAL_ERROR "run_qemu.cmake: ${PARAMS_BLOB} does not exist")
+  endif()
+  list(APPEND extra_args -device "loader,file=${PARAMS_BLOB},addr=0x003FF000")
+endif()
 
 # Semihosting output goes to a file chardev: with -nographic QEMU would
 # otherwise write it to the controlling terminal, not to our stdout.
@@ -25,7 +41,7 @@ execute_process(
   COMMAND "${QEMU}" -M mps2-an386 -nographic -monitor none -serial none
           -chardev "file,id=semihost,path=${OUTPUT}"
           -semihosting-config enable=on,target=native,chardev=semihost
-          -kernel "${ELF}"
+          -kernel "${ELF}" ${extra_args}
   RESULT_VARIABLE status
   OUTPUT_VARIABLE qemu_stdout
   ERROR_VARIABLE qemu_stderr
@@ -49,4 +65,13 @@ if(DEFINED EXPECT_TEXT)
   if(at EQUAL -1)
     message(FATAL_ERROR "firmware output lacks \"${EXPECT_TEXT}\"")
   endif()
+endif()
+if(DEFINED EXPECT_TEXTS)
+  string(REPLACE "|" ";" texts "${EXPECT_TEXTS}")
+  foreach(text IN LISTS texts)
+    string(FIND "${printed}" "${text}" at)
+    if(at EQUAL -1)
+      message(FATAL_ERROR "firmware output lacks \"${text}\"")
+    endif()
+  endforeach()
 endif()
