@@ -7,6 +7,9 @@
 // integrator failure, CSV write error). Everything that can fail with 2 or 3
 // is checked before the first CSV byte is written, so those leave stdout empty.
 // Loader warnings (deprecated key names) are one stderr line each, before the run.
+// --export-params FILE writes the controller's patient parameter block
+// (include/kneectl/params_blob.h) instead of running: nothing on stdout, and
+// FILE appears whole or not at all (written beside it, then renamed).
 #include <CLI/CLI.hpp>
 
 #include <array>
@@ -24,6 +27,8 @@
 #include "config_loader.hpp"
 #include "csv_writer.hpp"
 #include "kneectl/closed_loop.hpp"
+#include "kneectl/params_blob.h"
+#include "params_export.hpp"
 #include "run_metrics.hpp"
 #include "scenario_config.hpp"
 
@@ -76,6 +81,38 @@ std::string describe_scenario(const kneectl::Scenario& s) {
   return out;
 }
 
+// --export-params: the blob of the scenario's controller, written atomically.
+int export_params(const kneectl::Scenario& scenario, const std::string& config_path, const std::string& path) {
+  kneectl_params params;
+  if (const std::optional<std::string> why = kneectl::to_c_params(scenario, params)) {
+    error_line(config_path + ": --export-params: " + *why);
+    return kExitConfig;
+  }
+  unsigned char blob[KNEECTL_PARAMS_BLOB_SIZE];
+  std::size_t written = 0;
+  const kneectl_blob_error e = kneectl_params_blob_write(&params, blob, sizeof blob, &written);
+  if (e != KNEECTL_BLOB_OK) {
+    error_line(config_path + ": --export-params: " + kneectl_blob_error_name(e));
+    return kExitConfig;
+  }
+  const std::string tmp = path + ".tmp";
+  std::FILE* out = std::fopen(tmp.c_str(), "wb");
+  if (out == nullptr) {
+    error_line("--export-params " + path + ": cannot write: " + std::strerror(errno));
+    return kExitUsage;
+  }
+  const bool ok = std::fwrite(blob, 1, written, out) == written;
+  if (std::fclose(out) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    std::remove(tmp.c_str());
+    error_line("--export-params " + path + ": write failed: " + std::strerror(err));
+    return kExitUsage;
+  }
+  std::fprintf(stderr, "knee_sim: %s: parameter block written to %s (%zu bytes, format %u, API %u)\n",
+               config_path.c_str(), path.c_str(), written, KNEECTL_PARAMS_BLOB_FORMAT_VERSION, KNEECTL_API_VERSION);
+  return kExitOk;
+}
+
 #if defined(KNEECTL_HAVE_CVODE)
 // CVODE's work over the whole run (accumulated across the per-tick re-inits).
 std::string cvode_stats_text(const kneectl::CvodeStats& st) {
@@ -112,6 +149,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   std::string integrator;
   std::string summary_json_path;
+  std::string export_params_path;
   bool print_reference = false;
   app.add_option("--config", config_path, "scenario YAML file (see config/paper.yaml, docs/config.md)");
   app.add_flag("--print-config-reference", print_reference,
@@ -121,6 +159,8 @@ int main(int argc, char** argv) {
   app.add_option("--integrator", integrator, "override simulation.integrator")
       ->check(CLI::IsMember({"rk4", "cvode"}));
   app.add_option("--summary-json", summary_json_path, "also write the summary as JSON to this file");
+  app.add_option("--export-params", export_params_path,
+                 "write the controller's patient parameter block (params_blob.h) to this file and exit, no run");
   app.set_version_flag("--version", std::string("knee_sim ") + KNEECTL_VERSION);
   try {
     app.parse(argc, argv);
@@ -160,6 +200,11 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     error_line(config_path + ": cannot load: " + e.what());
     return kExitConfig;
+  }
+
+  if (!export_params_path.empty()) {
+    for (const std::string& w : scenario.warnings) error_line("warning: " + w);
+    return export_params(scenario, config_path, export_params_path);
   }
 
 #if defined(KNEECTL_HAVE_CVODE)

@@ -99,7 +99,10 @@ add_library(kneectl_sim STATIC
   config_loader.cpp
   csv_writer.cpp
   fault_injection.cpp
-  run_metrics.cpp)
+  run_metrics.cpp
+  params_export.cpp)
 add_library(kneectl::sim ALIAS kneectl_sim)
 target_include_directories(kneectl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kneectl_sim PUBLIC kneectl::core PRIVATE yaml-cpp kneectl_warnings)
+# params_export.cpp (knee_sim --export-params) validates through the C API.
+target_link_libraries(kneectl_sim PUBLIC kneectl::c)

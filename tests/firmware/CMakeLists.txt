@@ -7,6 +7,35 @@ add_executable(fw_host_reference fw_host_reference.cpp)
 target_include_directories(fw_host_reference PRIVATE ${PROJECT_SOURCE_DIR}/firmware/include)
 target_link_libraries(fw_host_reference PRIVATE kneectl::core kneectl::c kneectl_warnings)
 
+# The patient parameter block (issue 14), host side: unit checks, and
+# knee_sim --export-params of config/paper.yaml read back and re-written.
+set(fw_blob_dir ${CMAKE_CURRENT_BINARY_DIR}/params_blobs)
+if(TARGET knee_sim)
+  add_executable(params_blob_test params_blob_test.cpp)
+  target_link_libraries(params_blob_test PRIVATE kneectl::sim kneectl::c kneectl_warnings)
+  add_test(NAME params_blob_unit COMMAND params_blob_test)
+  file(MAKE_DIRECTORY ${fw_blob_dir})
+  add_test(NAME params_blob_export_paper
+    COMMAND knee_sim --config ${PROJECT_SOURCE_DIR}/config/paper.yaml --export-params ${fw_blob_dir}/paper.bin)
+  set_tests_properties(params_blob_export_paper PROPERTIES FIXTURES_SETUP fw_paper_blob)
+  add_test(NAME params_blob_roundtrip_paper
+    COMMAND params_blob_test --check-export ${fw_blob_dir}/paper.bin ${PROJECT_SOURCE_DIR}/config/paper.yaml)
+  set_tests_properties(params_blob_roundtrip_paper PROPERTIES FIXTURES_REQUIRED fw_paper_blob)
+  # Bad input: one error line, non-zero exit, no file.
+  add_test(NAME params_blob_export_refuses_pid_options
+    COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
+            -DOUT=${fw_blob_dir}/refused.bin -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
+  set(fw_bad_blob_kinds payload_crc format_version struct_size api_version)
+  foreach(kind IN LISTS fw_bad_blob_kinds)
+    add_test(NAME params_blob_make_${kind}
+      COMMAND params_blob_test --make-bad ${kind} ${fw_blob_dir}/paper.bin ${fw_blob_dir}/bad_${kind}.bin)
+    set_tests_properties(params_blob_make_${kind} PROPERTIES FIXTURES_REQUIRED fw_paper_blob
+                         FIXTURES_SETUP fw_bad_blob_${kind} LABELS params_blob)
+  endforeach()
+  set_tests_properties(params_blob_unit params_blob_export_paper params_blob_roundtrip_paper
+    params_blob_export_refuses_pid_options PROPERTIES LABELS params_blob)
+endif()
+
 find_program(KNEECTL_ARM_GXX arm-none-eabi-g++)
 find_program(KNEECTL_ARM_NM arm-none-eabi-nm)
 find_program(KNEECTL_ARM_SIZE arm-none-eabi-size)
@@ -156,7 +185,48 @@ add_test(NAME firmware_rt_no_heap_no_double
           "-DELFS=${KNEECTL_FW_BINARY_DIR}/fw_rt_default.elf$<SEMICOLON>${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf"
           -P ${fw_dir}/check_elf.cmake)
 
-set_tests_properties(firmware_rt_paper_qemu firmware_rt_matches_host firmware_rt_same_bits_as_main_loop
+# The firmware with config/paper.yaml's parameter block in its flash sector:
+# the paper run again, the same bits; every refused block leaves the outputs
+# off and no tick runs (exit status 5).
+set(fw_rt_blob_tests)
+if(TARGET knee_sim)
+  add_test(NAME firmware_rt_paper_blob_qemu
+    COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt.elf
+            -DOUTPUT=${fw_rt_out}/fw_rt_blob_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
+            -DPARAMS_BLOB=${fw_blob_dir}/paper.bin "-DEXPECT_TEXTS=rt run ok|kneectl-figures-end"
+            -P ${fw_dir}/run_qemu.cmake)
+  set_tests_properties(firmware_rt_paper_blob_qemu PROPERTIES FIXTURES_REQUIRED fw_paper_blob
+                       FIXTURES_SETUP firmware_rt_blob_output TIMEOUT 300)
+  add_test(NAME firmware_rt_paper_blob_matches_host
+    COMMAND fw_host_reference --compare ${fw_rt_out}/fw_rt_blob_output.txt)
+  add_test(NAME firmware_rt_paper_blob_same_bits
+    COMMAND fw_host_reference --same-trace ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt
+            ${fw_rt_out}/fw_rt_blob_output.txt)
+  set_tests_properties(firmware_rt_paper_blob_matches_host PROPERTIES FIXTURES_REQUIRED firmware_rt_blob_output)
+  set_tests_properties(firmware_rt_paper_blob_same_bits PROPERTIES
+    FIXTURES_REQUIRED "firmware_rt_blob_output;firmware_paper_output")
+  list(APPEND fw_rt_blob_tests firmware_rt_paper_blob_qemu firmware_rt_paper_blob_matches_host
+       firmware_rt_paper_blob_same_bits)
+  foreach(kind IN LISTS fw_bad_blob_kinds)
+    add_test(NAME firmware_rt_refuses_${kind}
+      COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt.elf
+              -DOUTPUT=${fw_rt_out}/fw_rt_bad_${kind}_output.txt -DEXPECT_STATUS=5 -DICOUNT_SHIFT=${fw_icount_shift}
+              -DPARAMS_BLOB=${fw_blob_dir}/bad_${kind}.bin
+              "-DEXPECT_TEXTS=params refused: ${kind}|hal_fault source 9|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|rt_ticks 0"
+              -P ${fw_dir}/run_qemu.cmake)
+    set_tests_properties(firmware_rt_refuses_${kind} PROPERTIES FIXTURES_REQUIRED fw_bad_blob_${kind})
+    list(APPEND fw_rt_blob_tests firmware_rt_refuses_${kind})
+  endforeach()
+endif()
+# No block at all (an empty sector): refused as "magic".
+add_test(NAME firmware_rt_refuses_missing_blob
+  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt.elf
+          -DOUTPUT=${fw_rt_out}/fw_rt_no_blob_output.txt -DEXPECT_STATUS=5 -DICOUNT_SHIFT=${fw_icount_shift}
+          "-DEXPECT_TEXTS=params refused: magic|hal_actuators enabled 0 torque_Nm 0.000000|rt_ticks 0"
+          -P ${fw_dir}/run_qemu.cmake)
+list(APPEND fw_rt_blob_tests firmware_rt_refuses_missing_blob)
+
+set_tests_properties(${fw_rt_blob_tests} firmware_rt_paper_qemu firmware_rt_matches_host firmware_rt_same_bits_as_main_loop
   firmware_rt_watchdog_safe_state firmware_rt_hardfault_safe_state firmware_rt_cost_qemu
   firmware_rt_instructions_per_tick firmware_rt_product_no_semihosting firmware_rt_product_size
   firmware_rt_no_heap_no_double PROPERTIES LABELS firmware)
