@@ -35,3 +35,22 @@ if(TARGET knee_tune)
     KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work")
 endif()
+
+# knee_rt (issue 14): 5 s in real time, CSV identical to knee_sim's, the
+# timing figures present (not judged); --realtime says what it was granted;
+# bad command lines give one error line and no CSV.
+if(TARGET knee_rt)
+  add_test(NAME knee_rt_5s_matches_knee_sim
+    COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DKNEE_SIM=$<TARGET_FILE:knee_sim>
+            -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml -DDURATION=5 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_check.cmake)
+  add_test(NAME knee_rt_realtime_request
+    COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DKNEE_SIM=$<TARGET_FILE:knee_sim>
+            -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml -DDURATION=0.5 -DREALTIME=ON
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt_realtime -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_check.cmake)
+  add_test(NAME knee_rt_bad_input
+    COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt_bad -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_bad_input.cmake)
+  set_tests_properties(knee_rt_5s_matches_knee_sim knee_rt_realtime_request knee_rt_bad_input
+    PROPERTIES LABELS knee_rt TIMEOUT 60)
+endif()
