@@ -104,7 +104,8 @@ kneectl_fw_executable(fw_ctrl_only src/ctrl_only_main.cpp src/hal_none.cpp)
 # watchdog, parameter block. fw_rt: test build, parameters from the flash
 # sector. fw_rt_default: the same with kneectl_default_params() (no blob
 # needed). fw_rt_cost: plus the supervisor measured on its own.
-# fw_rt_hang / fw_rt_fault: a tick that hangs or faults on purpose.
+# fw_rt_hang / fw_rt_stall / fw_rt_fault: a tick that hangs, overruns or
+# faults on purpose.
 # fw_rt_product: no semihosting, ticks forever.
 set(KNEECTL_FW_RT_SOURCES src/rt_main.cpp src/rt_tick.cpp src/hal_mps2_sim.cpp)
 kneectl_fw_executable(fw_rt ${KNEECTL_FW_RT_SOURCES})
@@ -116,6 +117,8 @@ kneectl_fw_executable(fw_rt_hang ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_hang PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_HANG_AT_TICK=500)
 kneectl_fw_executable(fw_rt_fault ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_fault PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_FAULT_AT_TICK=500)
+kneectl_fw_executable(fw_rt_stall ${KNEECTL_FW_RT_SOURCES})
+target_compile_definitions(fw_rt_stall PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_STALL_AT_TICK=500)
 kneectl_fw_executable(fw_rt_product PRODUCT ${KNEECTL_FW_RT_SOURCES})
 
 # Every public header compiles for the target on its own: one TU per header.

@@ -50,7 +50,7 @@ const kneectl::ClosedLoopConfig<float> g_bench{};
 const kneectl::KneePlant<float> g_plant(g_bench.plant);
 kneectl::PlantState<float> g_state[2] = {g_bench.initial_state, g_bench.initial_state};
 volatile std::uint32_t g_sequence = 0;  // published sample: g_state[g_sequence & 1]
-volatile bool g_step_due = false;
+std::uint32_t g_steps_due = 0;  // sensor reads not yet followed by a plant step (atomic: ldrex/strex)
 float g_dt_s = 0.01f;
 bool g_configured = false;
 kneectl_fw::sim::Recorder g_recorder = nullptr;
@@ -102,7 +102,7 @@ int kneectl_hal_read_angle(kneectl_hal_angle* sample) {
   sample->sequence = seq;
   sample->emergency_stop = 0;
   if (g_configured) {
-    g_step_due = true;
+    __atomic_fetch_add(&g_steps_due, 1u, __ATOMIC_SEQ_CST);
     hw::reg(hw::scb_icsr) = hw::icsr_pendsvset;
   }
   return 0;
@@ -170,17 +170,21 @@ uint32_t kneectl_hal_cycles_hz(void) { return hw::system_clock_hz; }
 
 // The plant's step between two ticks (see the file comment).
 void PendSV_Handler(void) {
-  if (!g_step_due) return;
-  g_step_due = false;
-  const std::uint32_t seq = g_sequence;
-  const kneectl::PlantState<float>& x = g_state[seq & 1u];
-  if (g_recorder != nullptr) g_recorder(seq, x);
-  const kneectl::PlantInput<float> u{g_act.enabled ? g_act.torque_Nm : 0.0f, g_act.enabled ? g_act.level : 0.0f};
-  kneectl::PlantState<float> next = x;
-  const kneectl::Rk4Stepper<float> stepper{g_bench.substeps};
-  stepper.advance(g_plant, next, u, g_dt_s);
-  g_state[(seq + 1u) & 1u] = next;
-  g_sequence = seq + 1u;
+  // One step per sensor read: after an overrun two reads may precede one
+  // PendSV (the late tick read the previous sample again); the plant then
+  // catches up so it never loses time, with what the actuators hold now.
+  while (__atomic_load_n(&g_steps_due, __ATOMIC_SEQ_CST) != 0u) {
+    __atomic_fetch_sub(&g_steps_due, 1u, __ATOMIC_SEQ_CST);  // SysTick may add one meanwhile
+    const std::uint32_t seq = g_sequence;
+    const kneectl::PlantState<float>& x = g_state[seq & 1u];
+    if (g_recorder != nullptr) g_recorder(seq, x);
+    const kneectl::PlantInput<float> u{g_act.enabled ? g_act.torque_Nm : 0.0f, g_act.enabled ? g_act.level : 0.0f};
+    kneectl::PlantState<float> next = x;
+    const kneectl::Rk4Stepper<float> stepper{g_bench.substeps};
+    stepper.advance(g_plant, next, u, g_dt_s);
+    g_state[(seq + 1u) & 1u] = next;
+    g_sequence = seq + 1u;
+  }
 }
 
 }  // extern "C"

@@ -174,8 +174,17 @@ extern "C" int kneectl_fw_main() {
   text::put_line_uint(put, "rt_record_mismatches", g_record_mismatches);
   const kneectl_fw::sim::Actuators a = kneectl_fw::sim::actuators();
   text::put_line_uint(put, "end_actuators_enabled", a.enabled ? 1u : 0u);
+#if defined(KNEECTL_FW_STALL_AT_TICK)
+  // One tick ran 1.5 periods: one overrun; the next release was served late,
+  // not lost, so no missed tick, no fault, and every tick still ran once.
+  // (That late tick read the previous sample again, so the recorder's
+  // pairing of samples and ticks is off by one from there: not checked.)
+  const bool ok = s.ticks == run_ticks && s.overruns == 1 && s.missed_ticks == 0 && s.faults_reported == 0 &&
+                  !a.enabled;
+#else
   const bool ok = s.ticks == run_ticks && g_records == run_ticks && g_record_mismatches == 0 && s.overruns == 0 &&
                   s.missed_ticks == 0 && !a.enabled;
+#endif
   put(ok ? "rt run ok\n" : "rt run FAILED\n");
   return ok ? 0 : 3;
 #else

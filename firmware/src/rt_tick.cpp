@@ -1,6 +1,6 @@
 // The SysTick tick of rt_tick.hpp. Order inside one tick:
-//   1. timestamp; releases missed since the previous tick (an overrun that
-//      swallowed a SysTick) become kneectl_sample.missed_ticks;
+//   1. timestamp; releases missed since the previous tick (an overrun long
+//      enough to swallow a SysTick) become kneectl_sample.missed_ticks;
 //   2. the HAL's angle and sample counter (a sensor error becomes NaN: the
 //      supervisor latches measurement_not_finite);
 //   3. kneectl_tick_sample(): controller and safety supervisor;
@@ -8,9 +8,10 @@
 //      reaches the actuators; a latched fault is reported once;
 //   5. the watchdog is kicked only here, at the end of a completed tick;
 //   6. accounting: overrun = the next release is already pending.
-// Test builds can hang (KNEECTL_FW_HANG_AT_TICK) or fault
-// (KNEECTL_FW_FAULT_AT_TICK) a tick on purpose, after step 4, so that live
-// outputs are on when the watchdog or the fault handler takes over.
+// Test builds can hang (KNEECTL_FW_HANG_AT_TICK), stall for 1.5 periods
+// (KNEECTL_FW_STALL_AT_TICK) or fault (KNEECTL_FW_FAULT_AT_TICK) a tick on
+// purpose, after step 4, so that live outputs are on when the watchdog or
+// the fault handler takes over.
 #include "rt_tick.hpp"
 
 #include <cmath>
@@ -31,7 +32,7 @@ namespace hw = kneectl_fw::mps2;
 kneectl_controller g_controller;
 kneectl_command g_command;
 Stats g_stats;
-std::uint32_t g_last_entry = 0;
+std::uint32_t g_last_release = 0;
 std::uint32_t g_run_ticks = 0;
 std::uint32_t g_reported_fault = KNEECTL_FAULT_NONE;
 volatile bool g_done = false;
@@ -70,7 +71,9 @@ kneectl_error start(const kneectl_params& params, std::uint32_t run_ticks) noexc
   hw::reg(hw::scb_shpr3) = (0x40u << 24) | (0xE0u << 16);
   kneectl_hal_enable_outputs();
   const std::uint32_t period_us = 1'000'000u / static_cast<std::uint32_t>(params.rate_hz);
-  kneectl_hal_watchdog_start(2u * period_us);
+  // Three periods: a tick may run late by up to about two periods before the
+  // board resets (the time since the last kick is one period plus the tick).
+  kneectl_hal_watchdog_start(3u * period_us);
   hw::reg(hw::syst_rvr) = g_stats.period - 1u;
   hw::reg(hw::syst_cvr) = 0;
   hw::reg(hw::syst_csr) = hw::syst_csr_enable | hw::syst_csr_tickint | hw::syst_csr_clksource_cpu;
@@ -87,16 +90,21 @@ using namespace kneectl_fw::rt;
 
 extern "C" void SysTick_Handler() {
   const std::uint32_t entry = kneectl_hal_cycles();
+  // SysTick counts down from period − 1 since the release this entry serves
+  // (the latest one; a late entry serves it, not the one that pended).
+  const std::uint32_t since_release = (g_stats.period - 1u) - kneectl_fw::mps2::reg(kneectl_fw::mps2::syst_cvr);
   Stats& s = g_stats;
   const std::uint32_t tick = s.ticks;
 
-  // 1. releases missed: whole periods between this entry and the previous one.
+  // 1. releases missed: whole periods between this release and the last one
+  // served, less one (consecutive differences: the 32-bit counter may wrap).
+  const std::uint32_t release = entry - since_release;
   std::uint32_t missed = 0;
   if (tick > 0) {
-    const std::uint32_t periods = (entry - g_last_entry + s.period / 2u) / s.period;
+    const std::uint32_t periods = (release - g_last_release + s.period / 2u) / s.period;
     if (periods > 1u) missed = periods - 1u;
   }
-  g_last_entry = entry;
+  g_last_release = release;
 
   // 2. the sample
   kneectl_hal_angle angle{};
@@ -140,6 +148,11 @@ extern "C" void SysTick_Handler() {
 #if defined(KNEECTL_FW_HANG_AT_TICK)
   if (tick == KNEECTL_FW_HANG_AT_TICK) {
     for (;;) asm volatile("" ::: "memory");  // a tick that never ends: only the watchdog gets out
+  }
+#endif
+#if defined(KNEECTL_FW_STALL_AT_TICK)
+  if (tick == KNEECTL_FW_STALL_AT_TICK) {  // 1.5 periods: an overrun, within the watchdog's 3 periods
+    while (kneectl_hal_cycles() - entry < s.period + s.period / 2u) asm volatile("" ::: "memory");
   }
 #endif
 #if defined(KNEECTL_FW_FAULT_AT_TICK)

@@ -29,7 +29,7 @@ struct Duration {
 struct Stats {
   std::uint32_t ticks = 0;         // completed ticks
   std::uint32_t overruns = 0;      // ticks that ended after the next tick's release
-  std::uint32_t missed_ticks = 0;  // releases that found the previous tick still running (reported to the controller)
+  std::uint32_t missed_ticks = 0;  // releases never served (a tick longer than two periods), reported to the controller
   std::uint32_t calibration = 0;   // counts of an empty measurement (subtracted)
   std::uint32_t period = 0;        // counts per tick
   Duration isr;                    // SysTick handler: first instruction to the end of the accounting
@@ -39,7 +39,7 @@ struct Stats {
 };
 
 // Initialises the controller from params, enables the outputs, starts the
-// watchdog (two periods) and SysTick. Returns KNEECTL_OK, the kneectl_init()
+// watchdog (three periods) and SysTick. Returns KNEECTL_OK, the kneectl_init()
 // error, or KNEECTL_ERROR_INVALID_PARAMS when rate_hz does not divide the
 // counter clock into a whole SysTick period. On error nothing is started and
 // the outputs stay disabled. run_ticks > 0: stop after that many ticks (test
