@@ -12,8 +12,9 @@
 # 0.x releases may break the ABI at each minor version (the package's version
 # file says SameMinorVersion), so the SONAME carries major.minor.
 set(KNEECTL_C_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-add_library(kneectl_c STATIC kneectl_c.cpp)
-add_library(kneectl_c_shared SHARED kneectl_c.cpp)
+# params_blob.cpp: the patient parameter block (include/kneectl/params_blob.h).
+add_library(kneectl_c STATIC kneectl_c.cpp params_blob.cpp)
+add_library(kneectl_c_shared SHARED kneectl_c.cpp params_blob.cpp)
 # Only the kneectl_* functions are exported from the shared library; Eigen and
 # libstdc++ template instances stay local (kneectl.h carries no visibility
 # macros, so a version script rather than -fvisibility=hidden).
@@ -98,7 +99,8 @@ add_library(kneectl_sim STATIC
   config_loader.cpp
   csv_writer.cpp
   fault_injection.cpp
-  run_metrics.cpp)
+  run_metrics.cpp
+  params_export.cpp)
 add_library(kneectl::sim ALIAS kneectl_sim)
 target_include_directories(kneectl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kneectl_sim PUBLIC kneectl::core PRIVATE yaml-cpp kneectl_warnings)
@@ -113,3 +115,6 @@ if(TARGET kneectl_cvode)
   target_link_libraries(kneectl_sweep PRIVATE kneectl_cvode)
   target_compile_definitions(kneectl_sweep PRIVATE KNEECTL_HAVE_CVODE=1)
 endif()
+
+# params_export.cpp (knee_sim --export-params) validates through the C API.
+target_link_libraries(kneectl_sim PUBLIC kneectl::c)

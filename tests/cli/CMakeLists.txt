@@ -49,3 +49,22 @@ target_compile_definitions(knee_sweep_cli_tests PRIVATE
 add_test(NAME slurm_sweep_merge
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_test.sh $<TARGET_FILE:knee_sweep> ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR}/slurm_sweep)
+
+# knee_rt (issue 14): 5 s in real time, CSV identical to knee_sim's, the
+# timing figures present (not judged); --realtime says what it was granted;
+# bad command lines give one error line and no CSV.
+if(TARGET knee_rt)
+  add_test(NAME knee_rt_5s_matches_knee_sim
+    COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DKNEE_SIM=$<TARGET_FILE:knee_sim>
+            -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml -DDURATION=5 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_check.cmake)
+  add_test(NAME knee_rt_realtime_request
+    COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DKNEE_SIM=$<TARGET_FILE:knee_sim>
+            -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml -DDURATION=0.5 -DREALTIME=ON
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt_realtime -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_check.cmake)
+  add_test(NAME knee_rt_bad_input
+    COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt_bad -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_bad_input.cmake)
+  set_tests_properties(knee_rt_5s_matches_knee_sim knee_rt_realtime_request knee_rt_bad_input
+    PROPERTIES LABELS knee_rt TIMEOUT 60)
+endif()
