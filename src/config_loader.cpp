@@ -40,7 +40,8 @@ constexpr double kMaxCvodeSteps = 1'000'000'000;
 
 constexpr Option kIntegrators[] = {{"rk4", Integrator::rk4}, {"cvode", Integrator::cvode}};
 constexpr Option kTransfers[] = {{"hold", TransferPolicy::hold}, {"reset", TransferPolicy::reset}};
-constexpr Option kFatigueSources[] = {{"observer", FatigueSource::observer}, {"plant", FatigueSource::plant}};
+constexpr Option kFatigueSources[] = {{"observer", FatigueSource::observer}, {"plant", FatigueSource::plant},
+                                      {"estimator", FatigueSource::estimator}};
 constexpr Option kReferenceTypes[] = {
     {"ramp_hold", ReferenceType::ramp_hold}, {"ramp", ReferenceType::ramp}, {"sine", ReferenceType::sine}};
 constexpr Option kAntiWindups[] = {{"none", AntiWindup::none},
@@ -90,8 +91,8 @@ const Key kSchema[] = {
   number("plant.muscle.fatigue_tau_s",                KNEECTL_FIELD(loop.plant.muscle.dynamics.fatigue_tau_s), "s",       required(),                                     gt(0),                     "fatigue time constant T_f (eq 5)"),
   number("plant.muscle.recovery_tau_s",               KNEECTL_FIELD(loop.plant.muscle.dynamics.recovery_tau_s), "s",      required(),                                     gt(0),                     "recovery time constant T_r (eq 5)"),
   number("plant.muscle.mu_min",                       KNEECTL_FIELD(loop.plant.muscle.dynamics.mu_min),    "",            required(),                                     open(0, 1),                "least fatigue factor mu_min (eq 5)"),
-  number("plant.stimulator.threshold_current_mA",     KNEECTL_FIELD(loop.controller.stimulator.threshold_current_mA), "mA", required(),                                   ge(0),                     "threshold current I_t (eq 4)"),
-  number("plant.stimulator.saturation_current_mA",    KNEECTL_FIELD(loop.controller.stimulator.saturation_current_mA), "mA", required(),                                  any(),                     "saturation current I_s (eq 4); must be > threshold_current_mA"),
+  number("plant.stimulator.threshold_current_mA",     KNEECTL_FIELD(plant_stimulator.threshold_current_mA), "mA", required(),                                   ge(0),                     "threshold current I_t (eq 4)"),
+  number("plant.stimulator.saturation_current_mA",    KNEECTL_FIELD(plant_stimulator.saturation_current_mA), "mA", required(),                                  any(),                     "saturation current I_s (eq 4); must be > threshold_current_mA"),
   number("initial_state.theta_rad",                   KNEECTL_FIELD(initial.theta_rad),                    "rad",         fallback(0.0),                                  any(),                     "knee angle at t = 0"),
   number("initial_state.omega_rad_s",                 KNEECTL_FIELD(initial.omega_rad_s),                  "rad/s",       fallback(0.0),                                  any(),                     "knee angular velocity at t = 0"),
   number("initial_state.activation",                  KNEECTL_FIELD(initial.activation),                   "",            fallback(0.0),                                  closed(0, 1),              "muscle activation at t = 0"),
@@ -134,10 +135,39 @@ const Key kSchema[] = {
   number("controller.scheduler.dwell_s",              KNEECTL_FIELD(scheduler_dwell_s),                    "s",           required_if(pdt, kPdt, 10),                     ge(0),                     "dwell tau, FES forced; a whole number of ticks"),
   number("controller.scheduler.period_s",             KNEECTL_FIELD(scheduler_period_s),                   "s",           required_if(pdt, kPdt, 20),                     gt(0),                     "period T after the dwell; a whole number of ticks"),
   number("controller.scheduler.fatigue_threshold",    KNEECTL_FIELD(loop.controller.scheduler.fatigue_threshold), "",     required_if(pdt, kPdt, 0.95),                   closed(0, 1),              "mu_th: the motor takes over below it"),
-  number("controller.fatigue_observer.activation_tau_s", KNEECTL_FIELD(loop.controller.observer.activation_tau_s), "s",    same_as("plant.muscle.activation_tau_s"),       gt(0),                     "the controller's model of T_a"),
-  number("controller.fatigue_observer.fatigue_tau_s", KNEECTL_FIELD(loop.controller.observer.fatigue_tau_s),  "s",         same_as("plant.muscle.fatigue_tau_s"),          gt(0),                     "the controller's model of T_f"),
-  number("controller.fatigue_observer.recovery_tau_s", KNEECTL_FIELD(loop.controller.observer.recovery_tau_s), "s",        same_as("plant.muscle.recovery_tau_s"),         gt(0),                     "the controller's model of T_r"),
-  number("controller.fatigue_observer.mu_min",        KNEECTL_FIELD(loop.controller.observer.mu_min),      "",            same_as("plant.muscle.mu_min"),                 open(0, 1),                "the controller's model of mu_min"),
+  number("controller.model.shank.mass_kg",               KNEECTL_FIELD(loop.controller.model.shank.mass_kg), "kg", same_as("plant.shank.mass_kg"), gt(0), "the controller's model: shank and foot mass"),
+  number("controller.model.shank.com_distance_m",        KNEECTL_FIELD(loop.controller.model.shank.com_distance_m), "m", same_as("plant.shank.com_distance_m"), any(), "the controller's model: knee axis to the centre of mass, l_c"),
+  number("controller.model.shank.inertia_kgm2",          KNEECTL_FIELD(loop.controller.model.shank.inertia_kgm2), "kg m^2", same_as("plant.shank.inertia_kgm2"), gt(0), "the controller's model: moment of inertia about the knee axis (not the centre of mass)"),
+  number("controller.model.shank.gravity_mps2",          KNEECTL_FIELD(loop.controller.model.shank.gravity_mps2), "m/s^2", same_as("plant.shank.gravity_mps2"), any(), "the controller's model: gravitational acceleration g"),
+  number("controller.model.shank.theta_eq_rad",          KNEECTL_FIELD(loop.controller.model.shank.theta_eq_rad), "rad", same_as("plant.shank.theta_eq_rad"), any(), "the controller's model: offset of theta from the hanging shank (spec 9.3)"),
+  number("controller.model.passive.phi0_rad",            KNEECTL_FIELD(loop.controller.model.passive.phi0_rad), "rad", same_as("plant.passive.phi0_rad"), any(), "the controller's model: passive rest flexion (eq 2)"),
+  number("controller.model.passive.d1",                  KNEECTL_FIELD(loop.controller.model.passive.d1), "N m/rad", same_as("plant.passive.d1"), any(), "the controller's model: passive stiffness (eq 2)"),
+  number("controller.model.passive.d2",                  KNEECTL_FIELD(loop.controller.model.passive.d2), "N m s/rad", same_as("plant.passive.d2"), any(), "the controller's model: passive damping (eq 2)"),
+  number("controller.model.passive.d3",                  KNEECTL_FIELD(loop.controller.model.passive.d3), "N m", same_as("plant.passive.d3"), any(), "the controller's model: flexion end stop gain (eq 2)"),
+  number("controller.model.passive.d4",                  KNEECTL_FIELD(loop.controller.model.passive.d4), "1/rad", same_as("plant.passive.d4"), any(), "the controller's model: flexion end stop rate (eq 2)"),
+  number("controller.model.passive.d5",                  KNEECTL_FIELD(loop.controller.model.passive.d5), "N m", same_as("plant.passive.d5"), any(), "the controller's model: extension end stop gain (eq 2)"),
+  number("controller.model.passive.d6",                  KNEECTL_FIELD(loop.controller.model.passive.d6), "1/rad", same_as("plant.passive.d6"), any(), "the controller's model: extension end stop rate (eq 2)"),
+  number("controller.model.muscle.c0",                   KNEECTL_FIELD(loop.controller.model.muscle.c0), "N m", same_as("plant.muscle.c0"), any(), "the controller's model: torque-angle curve, constant term (eq 3)"),
+  number("controller.model.muscle.c1",                   KNEECTL_FIELD(loop.controller.model.muscle.c1), "N m/rad", same_as("plant.muscle.c1"), any(), "the controller's model: torque-angle curve, linear term (eq 3)"),
+  number("controller.model.muscle.c2",                   KNEECTL_FIELD(loop.controller.model.muscle.c2), "N m/rad^2", same_as("plant.muscle.c2"), any(), "the controller's model: torque-angle curve, quadratic term (eq 3)"),
+  number("controller.model.muscle.c3",                   KNEECTL_FIELD(loop.controller.model.muscle.c3), "s/rad", same_as("plant.muscle.c3"), any(), "the controller's model: force-velocity factor (eq 3)"),
+  number("controller.model.muscle.activation_tau_s",     KNEECTL_FIELD(loop.controller.model.muscle.dynamics.activation_tau_s), "s", same_as("plant.muscle.activation_tau_s"), gt(0), "the controller's model: activation time constant T_a (eq 6)"),
+  number("controller.model.muscle.fatigue_tau_s",        KNEECTL_FIELD(loop.controller.model.muscle.dynamics.fatigue_tau_s), "s", same_as("plant.muscle.fatigue_tau_s"), gt(0), "the controller's model: fatigue time constant T_f (eq 5)"),
+  number("controller.model.muscle.recovery_tau_s",       KNEECTL_FIELD(loop.controller.model.muscle.dynamics.recovery_tau_s), "s", same_as("plant.muscle.recovery_tau_s"), gt(0), "the controller's model: recovery time constant T_r (eq 5)"),
+  number("controller.model.muscle.mu_min",               KNEECTL_FIELD(loop.controller.model.muscle.dynamics.mu_min), "", same_as("plant.muscle.mu_min"), open(0, 1), "the controller's model: least fatigue factor mu_min (eq 5)"),
+  number("controller.model.stimulator.threshold_current_mA", KNEECTL_FIELD(loop.controller.stimulator.threshold_current_mA), "mA", same_as("plant.stimulator.threshold_current_mA"), ge(0), "the controller's model: threshold current I_t (eq 4)"),
+  number("controller.model.stimulator.saturation_current_mA", KNEECTL_FIELD(loop.controller.stimulator.saturation_current_mA), "mA", same_as("plant.stimulator.saturation_current_mA"), any(), "the controller's model: saturation current I_s (eq 4); must be > threshold_current_mA"),
+  number("controller.fatigue_observer.activation_tau_s", KNEECTL_FIELD(loop.controller.observer.activation_tau_s), "s",    same_as("controller.model.muscle.activation_tau_s"),       gt(0),                     "the controller's model of T_a"),
+  number("controller.fatigue_observer.fatigue_tau_s", KNEECTL_FIELD(loop.controller.observer.fatigue_tau_s),  "s",         same_as("controller.model.muscle.fatigue_tau_s"),          gt(0),                     "the controller's model of T_f"),
+  number("controller.fatigue_observer.recovery_tau_s", KNEECTL_FIELD(loop.controller.observer.recovery_tau_s), "s",        same_as("controller.model.muscle.recovery_tau_s"),         gt(0),                     "the controller's model of T_r"),
+  number("controller.fatigue_observer.mu_min",        KNEECTL_FIELD(loop.controller.observer.mu_min),      "",            same_as("controller.model.muscle.mu_min"),                 open(0, 1),                "the controller's model of mu_min"),
+  angle ("controller.estimator.angle_noise_deg",     KNEECTL_FIELD(loop.controller.estimator.angle_noise_rad), "deg", fallback(0.1),                              gt(0),                     "fatigue_source estimator: sigma of the measured angle, R (docs/model.md 11)"),
+  number("controller.estimator.torque_noise_Nm_sqrt_s", KNEECTL_FIELD(loop.controller.estimator.torque_noise_Nm_sqrt_s), "N m sqrt(s)", fallback(0.5),            ge(0),                     "estimator: process noise density of the joint torque, Q"),
+  number("controller.estimator.activation_noise_per_sqrt_s", KNEECTL_FIELD(loop.controller.estimator.activation_noise_per_sqrt_s), "1/sqrt(s)", fallback(0.01), ge(0),                     "estimator: process noise density of the activation, Q"),
+  number("controller.estimator.fatigue_noise_per_sqrt_s", KNEECTL_FIELD(loop.controller.estimator.fatigue_noise_per_sqrt_s), "1/sqrt(s)", fallback(0.14),       ge(0),                     "estimator: process noise density of mu while stimulated, at activation 1 (its variance scales with the activation), Q"),
+  number("controller.estimator.recovery_noise_per_sqrt_s", KNEECTL_FIELD(loop.controller.estimator.recovery_noise_per_sqrt_s), "1/sqrt(s)", fallback(0.006),   ge(0),                     "estimator: process noise density of mu at any activation (eq 5's recovery term), Q"),
+  number("controller.estimator.strength_noise_per_sqrt_s", KNEECTL_FIELD(loop.controller.estimator.strength_noise_per_sqrt_s), "1/sqrt(s)", fallback(1e-4),    ge(0),                     "estimator: process noise density of the strength scale s, Q"),
+  number("controller.estimator.initial_strength_std", KNEECTL_FIELD(loop.controller.estimator.initial_strength_std), "",  fallback(0.3),                          ge(0),                     "estimator: sigma of s at the start (s = 1 is the model's strength)"),
   number("controller.safety.max_current_mA",          KNEECTL_FIELD(loop.controller.safety.max_current_mA), "mA",      fallback(100.0),                                open_closed(0, 130),       "cap on the stimulation current; research stimulators stop at 130 mA (docs/safety.md)"),
   number("controller.safety.max_torque_Nm",           KNEECTL_FIELD(loop.controller.safety.max_torque_Nm), "N m",       fallback(40.0),                                 gt(0),                     "cap on |motor torque|"),
   number("controller.safety.max_torque_rate_Nm_s",    KNEECTL_FIELD(max_torque_rate_Nm_s),                 "N m/s",     off(),                                          gt(0),                     "slew limit on the motor torque; absent: none"),
@@ -877,7 +907,7 @@ Scenario Loader::build() {
   ControllerConfig<double>& c = s.loop.controller;
   c.rate_hz = s.rate_hz;
   c.observer_substeps = s.loop.substeps;
-  c.model = s.loop.plant;  // the controller's model of the patient (issue 15: controller.model.*)
+  c.estimator.enabled = s.loop.fatigue_source == FatigueSource::estimator;  // as ClosedLoop does (controller_for)
   s.loop.duration_ticks = ticks("simulation.duration_s", s.duration_s, s.rate_hz);
   c.scheduler.dwell_ticks = ticks("controller.scheduler.dwell_s", s.scheduler_dwell_s, s.rate_hz);
   c.scheduler.period_ticks = ticks("controller.scheduler.period_s", s.scheduler_period_s, s.rate_hz);
@@ -911,7 +941,12 @@ Scenario Loader::build() {
   check(plant.shank.validate(), "plant.shank");
   check(plant.passive.validate(), "plant.passive");
   check(plant.muscle.validate(), "plant.muscle");  // the dynamics' fields sit in plant.muscle too
-  check(c.stimulator.validate(), "plant.stimulator");
+  check(s.plant_stimulator.validate(), "plant.stimulator");
+  check(c.model.shank.validate(), "controller.model.shank");
+  check(c.model.passive.validate(), "controller.model.passive");
+  check(c.model.muscle.validate(), "controller.model.muscle");
+  check(c.stimulator.validate(), "controller.model.stimulator");
+  check(c.estimator.validate(), "controller.estimator");
   check(c.reference.validate(), "controller.reference");
   check(c.motor_pid.validate(), "controller.motor_pid");
   check(c.fes_pid.validate(), "controller.fes_pid");

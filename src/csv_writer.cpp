@@ -12,8 +12,8 @@ namespace {
 // 59.99999999999999 (one ulp), since the CSV writes shortest round-trip digits.
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 // Longest field: a double in shortest form is at most 24 characters
-// ("-2.2250738585072014e-308"); 18 fields plus commas and newline fit easily.
-constexpr std::size_t kMaxRowBytes = 18 * 32;
+// ("-2.2250738585072014e-308"); 19 fields plus commas and newline fit easily.
+constexpr std::size_t kMaxRowBytes = 19 * 32;
 }  // namespace
 
 CsvRow make_csv_row(const TickRecord<double>& record) noexcept {
@@ -37,6 +37,7 @@ CsvRow make_csv_row(const TickRecord<double>& record) noexcept {
   row.stage = c.stage;
   row.status = c.status;
   row.fault = static_cast<int>(c.fault);
+  row.fatigue_std = c.fatigue_std;
   return row;
 }
 
@@ -93,6 +94,8 @@ void CsvWriter::write_row(const CsvRow& row) noexcept {
   put(static_cast<std::uint64_t>(row.status));
   put(',');
   put(static_cast<std::uint64_t>(row.fault));
+  put(',');
+  put(row.fatigue_std);
   put('\n');
 }
 

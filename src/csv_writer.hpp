@@ -13,11 +13,11 @@
 
 namespace kneectl {
 
-// The exact header line of spec §7 (without the newline); status and fault
-// come last so that the columns before them keep their places.
+// The exact header line of spec §7 (without the newline); columns added later
+// (status and fault, then fatigue_std) go last so the others keep their places.
 inline constexpr std::string_view kCsvHeader =
     "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
-    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault";
+    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std";
 
 // One row's values, as written. error_deg is computed from the degree values
 // themselves, so error_deg == ref_deg − theta_deg holds in the written numbers.
@@ -40,6 +40,7 @@ struct CsvRow {
   std::uint64_t stage;
   std::uint32_t status;  // Command::status bits (docs/safety.md)
   int fault;             // 0, or the latched FaultCause code (docs/safety.md)
+  double fatigue_std;    // σ of fatigue_estimate (estimator); NaN with the observer (issue 15)
 };
 
 [[nodiscard]] CsvRow make_csv_row(const TickRecord<double>& record) noexcept;

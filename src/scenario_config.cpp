@@ -42,6 +42,7 @@ const char* to_string(FatigueSource source) noexcept {
   switch (source) {
     case FatigueSource::observer: return "observer";
     case FatigueSource::plant: return "plant";
+    case FatigueSource::estimator: return "estimator";
   }
   return "?";
 }

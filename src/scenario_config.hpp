@@ -47,6 +47,10 @@ struct Scenario {
   double scheduler_dwell_s = 10.0;
   double scheduler_period_s = 20.0;
   InitialState initial{};  // = loop.initial_state
+  // plant.stimulator.*: the plant is driven by u, so eq 4 lives in the
+  // controller (loop.controller.stimulator, controller.model.stimulator.*);
+  // these are its defaults.
+  StimulatorParams<double> plant_stimulator{};
   // controller.safety.max_torque_rate_Nm_s as given; absent = no slew limit.
   std::optional<double> max_torque_rate_Nm_s;
   // controller.{motor,fes}_pid.integral_min/max as given; absent = no clamp.

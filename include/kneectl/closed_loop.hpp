@@ -16,7 +16,16 @@ namespace kneectl {
 enum class FatigueSource : std::uint8_t {
   observer,  // the controller's model (what firmware can do)
   plant,     // the simulated μ (the paper's choice; simulation only)
+  estimator, // the controller's fatigue estimator, corrected by θ (issue 15)
 };
+
+// The controller a loop runs: `estimator` switches the controller's
+// estimator on (ControllerConfig::estimator.enabled).
+template <typename Scalar>
+[[nodiscard]] ControllerConfig<Scalar> controller_for(ControllerConfig<Scalar> c, FatigueSource source) noexcept {
+  if (source == FatigueSource::estimator) c.estimator.enabled = true;
+  return c;
+}
 
 template <typename Scalar>
 struct ClosedLoopConfig {
@@ -88,10 +97,11 @@ class ClosedLoop {
  public:
   // Precondition: config.controller.validate().ok(), substeps >= 1.
   explicit ClosedLoop(const ClosedLoopConfig<Scalar>& config) noexcept
-      : config_(config), plant_(config.plant), controller_(config.controller) {}
+      : config_(config), plant_(config.plant), controller_(controller_for(config.controller, config.fatigue_source)) {}
 
   [[nodiscard]] const ClosedLoopConfig<Scalar>& config() const noexcept { return config_; }
   [[nodiscard]] const KneePlant<Scalar>& plant() const noexcept { return plant_; }
+  [[nodiscard]] const HybridController<Scalar>& controller() const noexcept { return controller_; }
 
   // Runs ticks 0 … duration_ticks from the initial state. Stepper: anything
   // with bool advance(plant, x&, input, dt_s); Sink: callable on TickRecord;

@@ -9,7 +9,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
+#include "kneectl/fatigue_estimator.hpp"
 #include "kneectl/fatigue_observer.hpp"
 #include "kneectl/handover.hpp"
 #include "kneectl/parameters.hpp"
@@ -42,6 +44,10 @@ struct ControllerConfig {
   // plant.*, which fills it): a non-finite model makes a blend's or the
   // feed-forward's outputs non-finite, which the supervisor latches.
   PlantParams<Scalar> model{};
+  // The fatigue estimator (fatigue_estimator.hpp; issue 15): off by default,
+  // the observer's open-loop μ̂ (the paper). On, it runs on `model`, and its
+  // μ̂ (and strength) replace the observer's everywhere the controller uses them.
+  FatigueEstimatorConfig<Scalar> estimator{};
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     if (!detail::positive_finite(rate_hz)) return {"rate_hz", "a finite number > 0"};
@@ -67,6 +73,15 @@ struct ControllerConfig {
     if (ParamError e = stimulator.validate(); !e.ok()) return e;
     if (ParamError e = safety.validate(); !e.ok()) return e;
     if (ParamError e = handover.validate(); !e.ok()) return e;
+    if (estimator.enabled) {
+      // The estimator integrates the whole model, so here it must be sound.
+      if (ParamError e = estimator.validate(); !e.ok()) return e;
+      if (ParamError e = model.shank.validate(); !e.ok()) return e;
+      if (ParamError e = model.passive.validate(); !e.ok()) return e;
+      if (ParamError e = model.muscle.validate(); !e.ok()) return e;
+      if (!(substep_s <= Scalar(2.5) * model.muscle.dynamics.activation_tau_s))
+        return {"substeps", "enough substeps that 1/(rate_hz * substeps) <= 2.5 x the model's activation_tau_s"};
+    }
     // Below the threshold eq 4 cannot produce any current under the cap.
     if (!(safety.max_current_mA >= stimulator.threshold_current_mA))
       return {"max_current_mA", "a current >= the stimulator's threshold_current_mA"};
@@ -96,6 +111,9 @@ struct Command {
   std::uint64_t stage;
   std::uint32_t status;
   FaultCause fault;  // the latched cause; none while driving
+  // σ of μ̂ from the estimator (after this tick's θ); NaN with the observer,
+  // which carries no uncertainty (its μ̂ is the model's, right or wrong).
+  Scalar fatigue_std;
 };
 
 // Run state of the controller: a small copyable struct, so a caller can
@@ -115,6 +133,7 @@ struct ControllerState {
   Scalar applied_u_fes = Scalar(0);  // held by the stimulator over missed ticks
   std::uint32_t handover_ticks_left = 0;  // of a blend's fade
   SafetyState<Scalar> safety{};
+  FatigueEstimatorState<Scalar> estimator{};  // used with config.estimator.enabled only
 };
 
 template <typename Scalar>
@@ -126,7 +145,8 @@ class HybridController {
         dt_s_(Scalar(1) / config.rate_hz),
         motor_pid_(config.motor_pid),
         fes_pid_(config.fes_pid),
-        observer_(config.observer, dt_s_, config.observer_substeps) {
+        observer_(config.observer, dt_s_, config.observer_substeps),
+        estimator_(config.model, config.estimator, dt_s_, config.observer_substeps) {
     reset();
   }
 
@@ -137,6 +157,7 @@ class HybridController {
   void reset() noexcept {
     state_ = ControllerState<Scalar>{};
     state_.mode = scheduler().initial_mode();
+    estimator_.reset(state_.estimator);
   }
 
   // One control period on a bare angle: no sample counter, no missed ticks,
@@ -183,14 +204,37 @@ class HybridController {
   // The fatigue estimate μ̂, and a way to seed it (a session resumed after a
   // controller reset). Returns false, changing nothing, unless μ is in
   // [μ_min, 1] and the activation in [0, 1].
-  [[nodiscard]] Scalar fatigue_estimate() const noexcept { return state_.observer.fatigue(); }
+  // With the estimator, μ̂ is its estimate, and seeding sets its μ̂ and α̂
+  // (taken as known: their variances are zeroed; the strength is kept).
+  [[nodiscard]] Scalar fatigue_estimate() const noexcept {
+    return config_.estimator.enabled ? state_.estimator.fatigue() : state_.observer.fatigue();
+  }
   bool seed_fatigue_estimate(Scalar fatigue, Scalar activation = Scalar(0)) noexcept {
     if (!(fatigue >= config_.observer.mu_min && fatigue <= Scalar(1) && activation >= Scalar(0) &&
           activation <= Scalar(1)))
       return false;
     state_.observer.fatigue_deficit = Scalar(1) - fatigue;
     state_.observer.activation = activation;
+    FatigueEstimatorState<Scalar>& e = state_.estimator;
+    e.z[estimator_index::fatigue_deficit] = Scalar(1) - fatigue;
+    e.z[estimator_index::activation] = activation;
+    for (const Eigen::Index i : {estimator_index::activation, estimator_index::fatigue_deficit}) {
+      FatigueEstimator<Scalar>::matrix(e).row(i).setZero();
+      FatigueEstimator<Scalar>::matrix(e).col(i).setZero();
+    }
     return true;
+  }
+
+  // σ of μ̂ (NaN with the observer: it has no uncertainty estimate), and the
+  // estimator's strength scale s with its σ (1 and NaN with the observer).
+  [[nodiscard]] Scalar fatigue_std() const noexcept {
+    return config_.estimator.enabled ? state_.estimator.fatigue_std() : std::numeric_limits<Scalar>::quiet_NaN();
+  }
+  [[nodiscard]] Scalar strength_estimate() const noexcept {
+    return config_.estimator.enabled ? state_.estimator.strength() : Scalar(1);
+  }
+  [[nodiscard]] Scalar strength_std() const noexcept {
+    return config_.estimator.enabled ? state_.estimator.strength_std() : std::numeric_limits<Scalar>::quiet_NaN();
   }
 
  private:
@@ -206,7 +250,13 @@ class HybridController {
     // (bounded catch-up; more than max_missed_ticks is a fault below).
     const std::uint32_t elapsed = SafetySupervisor<Scalar>::elapsed_ticks(sample);
     const std::uint32_t catch_up = std::min(sample.missed_ticks, kMaxCatchUpTicks);
-    for (std::uint32_t i = 0; i < catch_up; ++i) advance_observer(state_.applied_u_fes);
+    if (config_.estimator.enabled) {
+      // The plant had the held commands over the missed periods (one
+      // prediction over the whole span, bounded like the observer's).
+      if (catch_up > 0) estimator_.predict(state_.estimator, state_.safety.applied_torque_Nm, state_.applied_u_fes, catch_up);
+    } else {
+      for (std::uint32_t i = 0; i < catch_up; ++i) advance_observer(state_.applied_u_fes);
+    }
     state_.tick += sample.missed_ticks;
     const Scalar dt_s = sample.missed_ticks == 0 ? dt_s_ : dt_s_ * static_cast<Scalar>(elapsed);
 
@@ -214,7 +264,17 @@ class HybridController {
     const bool blend = config_.handover.type == HandoverType::blend;
     Command<Scalar> cmd{};
     cmd.tick = state_.tick;
-    cmd.fatigue_estimate = state_.observer.fatigue();
+    if (config_.estimator.enabled) {
+      // μ̂ at t_k with θ_k taken in; any non-finite number in the estimate
+      // or its covariance shows as a NaN μ̂, which the supervisor latches.
+      estimator_.correct(state_.estimator, sample.theta_rad);
+      const bool finite = state_.estimator.finite();
+      cmd.fatigue_estimate = finite ? state_.estimator.fatigue() : std::numeric_limits<Scalar>::quiet_NaN();
+      cmd.fatigue_std = finite ? state_.estimator.fatigue_std() : std::numeric_limits<Scalar>::quiet_NaN();
+    } else {
+      cmd.fatigue_estimate = state_.observer.fatigue();
+      cmd.fatigue_std = std::numeric_limits<Scalar>::quiet_NaN();
+    }
     if (!external_fatigue) fatigue_for_scheduler = cmd.fatigue_estimate;
 
     // 1. reference and error; the supervisor looks at the sample first
@@ -299,8 +359,9 @@ class HybridController {
     cmd.status |= out.status;
     cmd.fault = state_.safety.fault;
 
-    // 6. the observer follows the stimulation actually commanded
-    advance_observer(cmd.u_fes);
+    // 6. the observer (or the estimator) follows the commands actually given
+    if (config_.estimator.enabled) estimator_.predict(state_.estimator, cmd.motor_torque_Nm, cmd.u_fes);
+    else advance_observer(cmd.u_fes);
     state_.applied_u_fes = cmd.u_fes;
     ++state_.tick;
     return cmd;
@@ -317,9 +378,13 @@ class HybridController {
   };
   Model model(Scalar theta_rad, Scalar theta_rate, const Command<Scalar>& cmd) const noexcept {
     Model m{};
+    // The estimator's patient is s times the model's, its α̂ its own.
+    const bool estimated = config_.estimator.enabled;
     m.per_u_Nm = muscle_torque_per_activation(config_.model, theta_rad, theta_rate) * cmd.fatigue_estimate;
+    if (estimated) m.per_u_Nm *= state_.estimator.strength();
     if (m.per_u_Nm > Scalar(1e-3)) m.inv_per_u = Scalar(1) / m.per_u_Nm;
-    if (config_.handover.type == HandoverType::blend) m.muscle_Nm = m.per_u_Nm * state_.observer.activation;
+    if (config_.handover.type == HandoverType::blend)
+      m.muscle_Nm = m.per_u_Nm * (estimated ? state_.estimator.activation() : state_.observer.activation);
     if (config_.handover.feedforward) {
       m.ff_Nm = holding_torque_Nm(config_.model, cmd.reference_rad);
       m.ff_u = m.ff_Nm * m.inv_per_u;
@@ -402,6 +467,7 @@ class HybridController {
   Pid<Scalar> motor_pid_;
   Pid<Scalar> fes_pid_;
   FatigueObserver<Scalar> observer_;
+  FatigueEstimator<Scalar> estimator_;
   // The scheduler and the supervisor are built from config_ where they are
   // used (cheap: a copy and one division), so their configs are not held twice.
   ControllerState<Scalar> state_{};

@@ -50,3 +50,8 @@ add_test(NAME regression_reproduction_doc_up_to_date
 kneectl_add_gtest(kneectl_smooth_handover_test smooth_handover_test.cpp)
 target_link_libraries(kneectl_smooth_handover_test PRIVATE kneectl::sim)
 target_compile_definitions(kneectl_smooth_handover_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The fatigue estimator's targets (issue 15 item 4), in-process.
+kneectl_add_gtest(kneectl_fatigue_estimator_test fatigue_estimator_test.cpp)
+target_link_libraries(kneectl_fatigue_estimator_test PRIVATE kneectl::sim)
+target_compile_definitions(kneectl_fatigue_estimator_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

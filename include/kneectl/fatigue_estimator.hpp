@@ -1,0 +1,295 @@
+// A fatigue estimator corrected by the measured knee angle (issue 15): an
+// extended Kalman filter over z = [θ rad, ω rad/s, α, δ = 1 − μ, s], where s
+// is a strength scale on the recruitment curve of eq 3 (τ_ke = s · (c2 φ² +
+// c1 φ + c0)(1 + c3 φ̇) α μ; s = 1 is the model's patient). It runs on the
+// controller's own patient model (ControllerConfig::model), predicts with the
+// commands actually applied and corrects with θ. docs/model.md section 11
+// gives the equations, the tuning of Q and R and what the angle can and
+// cannot tell about μ. Fixed-size Eigen, noexcept, no heap: real-time safe.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+
+#include "kneectl/muscle_dynamics.hpp"
+#include "kneectl/parameters.hpp"
+#include "kneectl/rk4.hpp"
+
+namespace kneectl {
+
+namespace estimator_index {
+inline constexpr Eigen::Index theta = 0;
+inline constexpr Eigen::Index omega = 1;
+inline constexpr Eigen::Index activation = 2;
+inline constexpr Eigen::Index fatigue_deficit = 3;
+inline constexpr Eigen::Index strength = 4;
+inline constexpr Eigen::Index size = 5;
+}  // namespace estimator_index
+
+// The strength scale is kept inside this window: outside it the patient is
+// not the model's in any useful sense, and an unbounded s could trade off
+// against μ without limit while the muscle is not observed.
+inline constexpr double kMinStrengthScale = 0.1;
+inline constexpr double kMaxStrengthScale = 10.0;
+// The knee is at rest when the controller starts (a seated, hanging shank);
+// this is how sure the filter is of ω = 0 at its first sample (rad/s).
+inline constexpr double kInitialOmegaStd_rad_s = 0.05;
+
+// Tuning of the filter (Q and R; docs/model.md section 11 says why these
+// values). Noise densities are for continuous white noise: over a tick of
+// dt seconds a state with density q gains variance q² dt.
+template <typename Scalar>
+struct FatigueEstimatorConfig {
+  bool enabled = false;  // controller.fatigue_source: estimator
+  Scalar angle_noise_rad = Scalar(0.1 * std::numbers::pi / 180.0);  // R = σ²; σ of the measured angle
+  Scalar torque_noise_Nm_sqrt_s = Scalar(0.5);       // unmodelled joint torque (gravity, passive, motor)
+  Scalar activation_noise_per_sqrt_s = Scalar(0.01);  // eq 6's error (T_a, the stimulator's recruitment)
+  // Eq 5's error: its fatigue term is driven by α, so the variance that
+  // term adds is taken proportional to α (this density at α = 1); the
+  // recovery term's is added at any α.
+  Scalar fatigue_noise_per_sqrt_s = Scalar(0.14);
+  Scalar recovery_noise_per_sqrt_s = Scalar(0.006);
+  Scalar strength_noise_per_sqrt_s = Scalar(1e-4);   // slow drift of the patient's strength
+  Scalar initial_strength_std = Scalar(0.3);         // σ of s at the start (s = 1 ± 30 %)
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (!detail::positive_finite(angle_noise_rad)) return {"angle_noise_rad", "a finite number > 0"};
+    const auto non_negative = [](Scalar v) { return detail::finite(v) && v >= Scalar(0); };
+    if (!non_negative(torque_noise_Nm_sqrt_s)) return {"torque_noise_Nm_sqrt_s", "a finite number >= 0"};
+    if (!non_negative(activation_noise_per_sqrt_s)) return {"activation_noise_per_sqrt_s", "a finite number >= 0"};
+    if (!non_negative(fatigue_noise_per_sqrt_s)) return {"fatigue_noise_per_sqrt_s", "a finite number >= 0"};
+    if (!non_negative(recovery_noise_per_sqrt_s)) return {"recovery_noise_per_sqrt_s", "a finite number >= 0"};
+    if (!non_negative(strength_noise_per_sqrt_s)) return {"strength_noise_per_sqrt_s", "a finite number >= 0"};
+    if (!non_negative(initial_strength_std)) return {"initial_strength_std", "a finite number >= 0"};
+    return {};
+  }
+};
+
+// Run state: the estimate and its covariance (row-major), plain arrays so the
+// controller state stays trivially copyable. Part of ControllerState.
+template <typename Scalar>
+struct FatigueEstimatorState {
+  Scalar z[estimator_index::size] = {Scalar(0), Scalar(0), Scalar(0), Scalar(0), Scalar(1)};
+  Scalar p[estimator_index::size * estimator_index::size]{};
+  bool started = false;  // θ and ω are set from the first finite sample
+
+  [[nodiscard]] constexpr Scalar fatigue() const noexcept { return Scalar(1) - z[estimator_index::fatigue_deficit]; }
+  [[nodiscard]] constexpr Scalar activation() const noexcept { return z[estimator_index::activation]; }
+  [[nodiscard]] constexpr Scalar strength() const noexcept { return z[estimator_index::strength]; }
+  [[nodiscard]] Scalar variance(Eigen::Index i) const noexcept { return p[i * estimator_index::size + i]; }
+  // σ of μ̂ (= σ of δ̂).
+  [[nodiscard]] Scalar fatigue_std() const noexcept {
+    return std::sqrt(std::max(variance(estimator_index::fatigue_deficit), Scalar(0)));
+  }
+  [[nodiscard]] Scalar strength_std() const noexcept {
+    return std::sqrt(std::max(variance(estimator_index::strength), Scalar(0)));
+  }
+  // Every number of the estimate and the covariance is finite.
+  [[nodiscard]] bool finite() const noexcept {
+    bool ok = true;
+    for (const Scalar v : z) ok = ok && std::isfinite(v);
+    for (const Scalar v : p) ok = ok && std::isfinite(v);
+    return ok;
+  }
+};
+
+template <typename Scalar>
+class FatigueEstimator {
+ public:
+  using Vector = Eigen::Matrix<Scalar, estimator_index::size, 1>;
+  using Matrix = Eigen::Matrix<Scalar, estimator_index::size, estimator_index::size, Eigen::RowMajor>;
+
+  // Precondition: model and config validated, dt_s > 0, substeps >= 1.
+  FatigueEstimator(const PlantParams<Scalar>& model, const FatigueEstimatorConfig<Scalar>& config, Scalar dt_s,
+                   std::uint32_t substeps) noexcept
+      : m_(model),
+        muscle_(MuscleRateConstants<Scalar>::from(model.muscle.dynamics)),
+        max_gravity_torque_Nm_(model.shank.mass_kg * model.shank.gravity_mps2 * model.shank.com_distance_m),
+        inv_inertia_per_kgm2_(Scalar(1) / model.shank.inertia_kgm2),
+        dt_s_(dt_s),
+        substeps_(substeps),
+        r_(config.angle_noise_rad * config.angle_noise_rad) {
+    const Scalar torque_noise = config.torque_noise_Nm_sqrt_s * inv_inertia_per_kgm2_;
+    q_[estimator_index::theta] = Scalar(0);
+    q_[estimator_index::omega] = torque_noise * torque_noise;
+    q_[estimator_index::activation] = config.activation_noise_per_sqrt_s * config.activation_noise_per_sqrt_s;
+    q_[estimator_index::fatigue_deficit] = config.recovery_noise_per_sqrt_s * config.recovery_noise_per_sqrt_s;
+    fatigue_q_per_activation_ = config.fatigue_noise_per_sqrt_s * config.fatigue_noise_per_sqrt_s;
+    q_[estimator_index::strength] = config.strength_noise_per_sqrt_s * config.strength_noise_per_sqrt_s;
+    initial_strength_variance_ = config.initial_strength_std * config.initial_strength_std;
+  }
+
+  // A fresh, resting muscle of the model's strength (α = 0, μ = 1 known, s
+  // uncertain); θ and ω come with the first sample.
+  void reset(FatigueEstimatorState<Scalar>& s) const noexcept {
+    s = FatigueEstimatorState<Scalar>{};
+    matrix(s).setZero();
+    matrix(s)(estimator_index::strength, estimator_index::strength) = initial_strength_variance_;
+  }
+
+  // Measurement update with the sampled angle (rad); a non-finite sample is
+  // not used. Joseph form, so rounding cannot make P lose symmetry or
+  // positive definiteness; then the estimate is kept inside the states'
+  // physical ranges.
+  void correct(FatigueEstimatorState<Scalar>& s, Scalar theta_rad) const noexcept {
+    if (!std::isfinite(theta_rad)) return;
+    Eigen::Map<Vector> z(s.z);
+    Eigen::Map<Matrix> p(s.p);
+    if (!s.started) {
+      s.started = true;
+      z[estimator_index::theta] = theta_rad;
+      z[estimator_index::omega] = Scalar(0);
+      p.row(estimator_index::theta).setZero();
+      p.col(estimator_index::theta).setZero();
+      p.row(estimator_index::omega).setZero();
+      p.col(estimator_index::omega).setZero();
+      p(estimator_index::theta, estimator_index::theta) = r_;
+      p(estimator_index::omega, estimator_index::omega) = Scalar(kInitialOmegaStd_rad_s * kInitialOmegaStd_rad_s);
+      return;
+    }
+    // H = [1 0 0 0 0]: S = P00 + R, K = P e0 / S.
+    const Scalar innovation = theta_rad - z[estimator_index::theta];
+    const Scalar inv_s = Scalar(1) / (p(0, 0) + r_);
+    const Vector k = p.col(0) * inv_s;
+    z += k * innovation;
+    // Joseph: P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ. With M = (I − K H) P =
+    // P − K P.row(0): P ← M − (M e0) Kᵀ + R K Kᵀ.
+    const Matrix m = p - k * p.row(0);
+    p = m - m.col(0) * k.transpose() + (r_ * k) * k.transpose();
+    symmetrise(p);
+    clamp_to_ranges(z);
+  }
+
+  // Time update over `ticks` control periods with the applied motor torque
+  // (N·m) and stimulation u held: the mean by RK4 over the model (the
+  // plant's substeps per tick), the covariance by F P Fᵀ + Q with F the
+  // second-order expansion of exp(A Δt), A the Jacobian at the start.
+  void predict(FatigueEstimatorState<Scalar>& s, Scalar motor_torque_Nm, Scalar u_fes,
+               std::uint32_t ticks = 1) const noexcept {
+    Eigen::Map<Vector> z(s.z);
+    Eigen::Map<Matrix> p(s.p);
+    const Scalar span_s = ticks == 1 ? dt_s_ : dt_s_ * static_cast<Scalar>(ticks);
+    const Matrix a = jacobian(z) * span_s;
+    Matrix f = a * Scalar(0.5);
+    f = a + a * f;
+    f.diagonal().array() += Scalar(1);
+    const Vector start = z;
+    const Scalar fatigue_q = fatigue_q_per_activation_ * z[estimator_index::activation];
+    z = rk4_integrate(start, span_s, substeps_ * ticks,
+                      [this, motor_torque_Nm, u_fes](const Vector& x) noexcept { return rhs(x, motor_torque_Nm, u_fes); });
+    const Matrix fp = f * p;
+    p = fp * f.transpose();
+    for (Eigen::Index i = 0; i < estimator_index::size; ++i) p(i, i) += q_[i] * span_s;
+    p(estimator_index::fatigue_deficit, estimator_index::fatigue_deficit) += fatigue_q * span_s;
+    symmetrise(p);
+    clamp_to_ranges(z);
+  }
+
+  // dz/dt under held inputs: eqs 1, 5, 6 of the model with s on eq 3, in
+  // the plant's order of operations, so that with s = 1 it is the plant's
+  // right-hand side to rounding.
+  [[nodiscard]] Vector rhs(const Vector& z, Scalar motor_torque_Nm, Scalar u_fes) const noexcept {
+    const Terms t = terms(z);
+    const MuscleRates<Scalar> m =
+        muscle_rates(muscle_, z[estimator_index::activation], z[estimator_index::fatigue_deficit], u_fes);
+    Vector dz;
+    dz << z[estimator_index::omega],
+        (motor_torque_Nm + t.fes_Nm * z[estimator_index::strength] - t.gravity_Nm + t.passive_Nm) *
+            inv_inertia_per_kgm2_,
+        m.activation_per_s, m.fatigue_deficit_per_s, Scalar(0);
+    return dz;
+  }
+
+  // ∂(dz/dt)/∂z, analytic (the plant's Jacobian with the s column added).
+  [[nodiscard]] Matrix jacobian(const Vector& z) const noexcept {
+    const Scalar one(1);
+    const Terms t = terms(z);
+    const auto& d = m_.passive;
+    const auto& c = m_.muscle;
+    const Scalar alpha = z[estimator_index::activation];
+    const Scalar deficit = z[estimator_index::fatigue_deficit];
+    const Scalar fatigue = one - deficit;
+    const Scalar strength = z[estimator_index::strength];
+    const Scalar dpassive_dphi = d.d1 + d.d3 * d.d4 * t.flexion_stop - d.d5 * d.d6 * t.extension_stop;
+    const Scalar dshape_dphi = Scalar(2) * c.c2 * t.phi + c.c1;
+    const Scalar inv_j = inv_inertia_per_kgm2_;
+    Matrix a = Matrix::Zero();
+    a(0, 1) = one;
+    a(1, 0) = (-t.dgravity_dtheta - dpassive_dphi - strength * dshape_dphi * t.velocity_gain * alpha * fatigue) * inv_j;
+    a(1, 1) = (-d.d2 - strength * t.shape * c.c3 * alpha * fatigue) * inv_j;
+    a(1, 2) = strength * t.shape * t.velocity_gain * fatigue * inv_j;
+    a(1, 3) = -strength * t.shape * t.velocity_gain * alpha * inv_j;
+    a(1, 4) = t.fes_Nm * inv_j;
+    a(2, 2) = -muscle_.inv_activation_tau_per_s;
+    a(3, 2) = (muscle_.one_minus_mu_min - deficit) * muscle_.inv_fatigue_tau_per_s +
+              deficit * muscle_.inv_recovery_tau_per_s;
+    a(3, 3) = -alpha * muscle_.inv_fatigue_tau_per_s - (one - alpha) * muscle_.inv_recovery_tau_per_s;
+    return a;
+  }
+
+  static Eigen::Map<Matrix> matrix(FatigueEstimatorState<Scalar>& s) noexcept { return Eigen::Map<Matrix>(s.p); }
+  static Eigen::Map<const Matrix> matrix(const FatigueEstimatorState<Scalar>& s) noexcept {
+    return Eigen::Map<const Matrix>(s.p);
+  }
+
+ private:
+  struct Terms {
+    Scalar phi, shape, velocity_gain, gravity_Nm, dgravity_dtheta, passive_Nm, fes_Nm, flexion_stop, extension_stop;
+  };
+  // The torques of eq 1 at z, the muscle's at s = 1 (as plant.hpp computes them).
+  [[nodiscard]] Terms terms(const Vector& z) const noexcept {
+    const auto& d = m_.passive;
+    const auto& c = m_.muscle;
+    Terms t{};
+    const Scalar psi = z[estimator_index::theta] + m_.shank.theta_eq_rad;
+    t.phi = std::numbers::pi_v<Scalar> / Scalar(2) - (z[estimator_index::theta] + m_.shank.theta_eq_rad);
+    const Scalar phi_dot = -z[estimator_index::omega];
+    t.gravity_Nm = max_gravity_torque_Nm_ * std::sin(psi);
+    t.dgravity_dtheta = max_gravity_torque_Nm_ * std::cos(psi);
+    t.flexion_stop = std::exp(d.d4 * t.phi);
+    t.extension_stop = std::exp(d.d6 * t.phi);
+    t.passive_Nm = d.d1 * (t.phi - d.phi0_rad) + d.d2 * phi_dot + d.d3 * t.flexion_stop - d.d5 * t.extension_stop;
+    t.shape = c.c2 * t.phi * t.phi + c.c1 * t.phi + c.c0;
+    t.velocity_gain = Scalar(1) + c.c3 * phi_dot;
+    const Scalar fatigue = Scalar(1) - z[estimator_index::fatigue_deficit];
+    t.fes_Nm = t.shape * t.velocity_gain * z[estimator_index::activation] * fatigue;
+    return t;
+  }
+
+  static void symmetrise(Eigen::Map<Matrix>& p) noexcept {
+    for (Eigen::Index i = 0; i < estimator_index::size; ++i) {
+      for (Eigen::Index j = i + 1; j < estimator_index::size; ++j) {
+        const Scalar mean = Scalar(0.5) * (p(i, j) + p(j, i));
+        p(i, j) = mean;
+        p(j, i) = mean;
+      }
+    }
+  }
+
+  // α in [0, 1], δ in [0, 1 − μ_min], s in [kMinStrengthScale, kMaxStrengthScale].
+  // std::clamp keeps a NaN a NaN only if it is the value: it is, so a NaN
+  // still reaches the supervisor.
+  void clamp_to_ranges(Eigen::Map<Vector>& z) const noexcept {
+    z[estimator_index::activation] = std::clamp(z[estimator_index::activation], Scalar(0), Scalar(1));
+    z[estimator_index::fatigue_deficit] =
+        std::clamp(z[estimator_index::fatigue_deficit], Scalar(0), muscle_.one_minus_mu_min);
+    z[estimator_index::strength] =
+        std::clamp(z[estimator_index::strength], Scalar(kMinStrengthScale), Scalar(kMaxStrengthScale));
+  }
+
+  PlantParams<Scalar> m_;
+  MuscleRateConstants<Scalar> muscle_;
+  Scalar max_gravity_torque_Nm_;
+  Scalar inv_inertia_per_kgm2_;
+  Scalar dt_s_;
+  std::uint32_t substeps_;
+  Scalar r_;
+  Scalar q_[estimator_index::size]{};
+  Scalar initial_strength_variance_{};
+  Scalar fatigue_q_per_activation_{};
+};
+
+}  // namespace kneectl
