@@ -20,20 +20,22 @@ constexpr std::uint32_t initialized_magic = 0x4B4E4545u;  // "KNEE"
 
 // ---- storage ----------------------------------------------------------------
 // kneectl_controller's size is ABI: the controller may grow inside it without
-// a version bump. The reserve is kept for the fatigue estimator of issue 15
-// (an EKF, ~300 B); when that lands it spends the reserve, and the next growth
-// past the storage means a larger KNEECTL_CONTROLLER_STORAGE_BYTES and a new
-// KNEECTL_API_VERSION.
-constexpr std::size_t storage_reserve_bytes = 320;
+// a version bump. The fatigue estimator of issue 15 (its EKF state, 124 B,
+// and its model, 144 B) spent the 320 B reserve that was kept for it:
+// HybridController<float> is 984 B on x86-64. What is left is this reserve;
+// the next growth past the storage means a larger
+// KNEECTL_CONTROLLER_STORAGE_BYTES and a new KNEECTL_API_VERSION.
+constexpr std::size_t storage_reserve_bytes = 32;
 static_assert(sizeof(Controller) <= KNEECTL_CONTROLLER_STORAGE_BYTES,
               "KNEECTL_CONTROLLER_STORAGE_BYTES too small for HybridController<float>");
 static_assert(sizeof(Controller) + storage_reserve_bytes <= KNEECTL_CONTROLLER_STORAGE_BYTES,
-              "HybridController<float> ate the storage reserve kept for the fatigue estimator (issue 15)");
+              "HybridController<float> ate the storage reserve: raise the storage and the API version");
 static_assert(alignof(Controller) <= alignof(decltype(kneectl_controller::storage)),
               "kneectl_controller storage under-aligned for HybridController<float>");
 static_assert(std::is_trivially_destructible_v<Controller>, "storage is reused without a destructor call");
-// The run state a controller carries between ticks (what must survive in RAM).
-static_assert(sizeof(kneectl::ControllerState<float>) <= 128, "controller run state grew");
+// The run state a controller carries between ticks (what must survive in RAM):
+// 128 B before the fatigue estimator, whose estimate and covariance add 124 B.
+static_assert(sizeof(kneectl::ControllerState<float>) <= 256, "controller run state grew");
 
 // ---- layout (ABI) -------------------------------------------------------------
 // Every struct's size and every field's offset, identical on the targets
@@ -398,6 +400,20 @@ void to_c(const kneectl::Command<float>& c, kneectl_command& command) noexcept {
   command.fault = static_cast<std::uint32_t>(c.fault);
 }
 
+// kneectl_init() and kneectl_init_estimator().
+kneectl_error init_controller(kneectl_controller* ctrl, const kneectl_params* params, bool estimator) {
+  if (ctrl == nullptr || params == nullptr) return KNEECTL_ERROR_NULL;
+  ctrl->initialized = 0;
+  Config c{};
+  c.estimator.enabled = estimator;  // validated with the rest; its defaults are valid
+  const kneectl::ParamError e = to_config(*params, c);
+  if (!e.ok()) return error_code(e);
+  if (estimator) c.model.muscle.dynamics = c.observer;  // the C API's one muscle model
+  ::new (static_cast<void*>(ctrl->storage.bytes)) Controller(c);
+  ctrl->initialized = initialized_magic;
+  return KNEECTL_OK;
+}
+
 }  // namespace
 
 extern "C" {
@@ -446,13 +462,17 @@ kneectl_error kneectl_validate_params(const kneectl_params* params, const char**
 }
 
 kneectl_error kneectl_init(kneectl_controller* ctrl, const kneectl_params* params) {
-  if (ctrl == nullptr || params == nullptr) return KNEECTL_ERROR_NULL;
-  ctrl->initialized = 0;
-  Config c{};
-  const kneectl::ParamError e = to_config(*params, c);
-  if (!e.ok()) return error_code(e);
-  ::new (static_cast<void*>(ctrl->storage.bytes)) Controller(c);
-  ctrl->initialized = initialized_magic;
+  return init_controller(ctrl, params, false);
+}
+
+kneectl_error kneectl_init_estimator(kneectl_controller* ctrl, const kneectl_params* params) {
+  return init_controller(ctrl, params, true);
+}
+
+kneectl_error kneectl_fatigue_std(const kneectl_controller* ctrl, float* std_dev) {
+  if (ctrl == nullptr || std_dev == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  *std_dev = controller_of(ctrl)->fatigue_std();
   return KNEECTL_OK;
 }
 

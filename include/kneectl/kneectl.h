@@ -267,6 +267,17 @@ kneectl_error kneectl_fatigue_estimate(const kneectl_controller* ctrl, float* mu
  * KNEECTL_ERROR_OUT_OF_RANGE and nothing changes. */
 kneectl_error kneectl_seed_fatigue_estimate(kneectl_controller* ctrl, float mu, float activation);
 
+/* Like kneectl_init(), but μ̂ comes from the fatigue estimator (issue 15;
+ * knee_sim's controller.fatigue_source: estimator) instead of the open-loop
+ * observer: a Kalman filter on the paper's patient model, with
+ * params->observer's muscle time constants, corrected every tick by the
+ * measured angle, with the default tuning (docs/model.md section 11). */
+kneectl_error kneectl_init_estimator(kneectl_controller* ctrl, const kneectl_params* params);
+
+/* The standard deviation of μ̂ now. The estimator's; NAN after
+ * kneectl_init(), whose open-loop observer has no uncertainty estimate. */
+kneectl_error kneectl_fatigue_std(const kneectl_controller* ctrl, float* std_dev);
+
 #ifdef __cplusplus
 }
 #endif

@@ -406,11 +406,41 @@ static void test_fatigue_seed(void) {
   CHECK(kneectl_seed_fatigue_estimate(&ctrl, 1.0f, 0.0f) == KNEECTL_ERROR_NOT_INITIALIZED);
 }
 
+/* Issue 15: the observer has no uncertainty estimate (NAN); the estimator's
+ * σ of μ̂ is finite and grows from 0 as the muscle is stimulated. */
+static void test_fatigue_std(void) {
+  kneectl_params params;
+  kneectl_controller ctrl;
+  kneectl_command cmd;
+  float sd = 0.0f;
+  float mu = -1.0f;
+  int k;
+
+  kneectl_default_params(&params);
+  params.scheduler.type = KNEECTL_SCHEDULER_FES_ONLY;
+  CHECK(kneectl_init(&ctrl, &params) == KNEECTL_OK);
+  CHECK(kneectl_fatigue_std(&ctrl, &sd) == KNEECTL_OK && isnan(sd));
+  CHECK(kneectl_init_estimator(&ctrl, &params) == KNEECTL_OK);
+  CHECK(kneectl_fatigue_std(&ctrl, &sd) == KNEECTL_OK && sd == 0.0f); /* a rested muscle: μ = 1 is known */
+  for (k = 0; k < 1000; ++k) CHECK(kneectl_tick(&ctrl, 0.01f * (float)k / 1000.0f, &cmd) == KNEECTL_OK);
+  CHECK(cmd.fault == KNEECTL_FAULT_NONE);
+  CHECK(kneectl_fatigue_std(&ctrl, &sd) == KNEECTL_OK && sd > 0.0f && sd < 1.0f);
+  /* A knee that barely moves under full stimulation reads as a muscle with
+   * next to no torque (s at its floor, μ̂ towards μ_min): in range, not NaN. */
+  CHECK(kneectl_fatigue_estimate(&ctrl, &mu) == KNEECTL_OK && mu >= 0.0f && mu <= 1.0f);
+  CHECK(kneectl_fatigue_std(&ctrl, NULL) == KNEECTL_ERROR_NULL);
+  CHECK(kneectl_init_estimator(NULL, &params) == KNEECTL_ERROR_NULL);
+  params.rate_hz = -1.0f;
+  CHECK(kneectl_init_estimator(&ctrl, &params) == KNEECTL_ERROR_INVALID_PARAMS);
+  CHECK(kneectl_fatigue_std(&ctrl, &sd) == KNEECTL_ERROR_NOT_INITIALIZED);
+}
+
 int main(void) {
   test_version_and_struct_size();
   test_every_field_named();
   test_faults();
   test_fatigue_seed();
+  test_fatigue_std();
   if (failures != 0) {
     fprintf(stderr, "%d check(s) failed\n", failures);
     return 1;

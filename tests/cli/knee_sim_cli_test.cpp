@@ -496,7 +496,7 @@ Csv parse_csv(const std::string& text) {
 
 const std::string kHeader =
     "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
-    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault";
+    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std";
 
 std::size_t column(const Csv& csv, const std::string& name) {
   const auto it = std::find(csv.header.begin(), csv.header.end(), name);

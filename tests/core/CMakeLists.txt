@@ -1,6 +1,7 @@
 kneectl_add_gtest(core_tests
   closed_loop_test.cpp
   handover_test.cpp
+  estimator_test.cpp
   observer_test.cpp
   pid_antiwindup_test.cpp
   pid_test.cpp

@@ -117,6 +117,33 @@ void blended_closed_loop_ticks() {
   EXPECT_GT(blending, 0u);
 }
 
+// The same with the fatigue estimator (issue 15) and the blend, which uses its strength.
+template <typename Scalar>
+void estimator_closed_loop_ticks() {
+  kneectl::ClosedLoopConfig<Scalar> cfg{};
+  cfg.duration_ticks = 100'000;
+  cfg.fatigue_source = kneectl::FatigueSource::estimator;
+  cfg.controller.handover.type = kneectl::HandoverType::blend;
+  cfg.controller.handover.fade_s = Scalar(0.5);
+  cfg.controller.handover.feedforward = true;
+  cfg.plant.muscle.dynamics.fatigue_tau_s = Scalar(18);  // a patient unlike the model, so the filter corrects
+  kneectl::ClosedLoop<Scalar> loop(cfg);
+  std::uint64_t rows = 0;
+  Scalar std_sum(0);
+  AllocationWindow window;
+  const auto result = loop.run([&](const kneectl::TickRecord<Scalar>& r) {
+    ++rows;
+    std_sum += r.command.fatigue_std;
+  });
+  EXPECT_EQ(window.count(), 0u);
+  EXPECT_EQ(result.status, kneectl::RunStatus::completed);
+  EXPECT_EQ(rows, 100'001u);
+  EXPECT_TRUE(std::isfinite(std_sum));
+}
+
+TEST(RealTime, EstimatorClosedLoopTicksAllocateNothingDouble) { estimator_closed_loop_ticks<double>(); }
+TEST(RealTime, EstimatorClosedLoopTicksAllocateNothingFloat) { estimator_closed_loop_ticks<float>(); }
+
 TEST(RealTime, BlendedHandoverClosedLoopTicksAllocateNothingDouble) { blended_closed_loop_ticks<double>(); }
 TEST(RealTime, BlendedHandoverClosedLoopTicksAllocateNothingFloat) { blended_closed_loop_ticks<float>(); }
 

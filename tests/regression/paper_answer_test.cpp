@@ -25,6 +25,8 @@ namespace {
 // - current 1e-7 mA (41.9 mA per unit u, so 1e-9 in u is 4e-8 mA).
 // - torques 1e-6 N·m (they stay within ±30 N·m in the paper run).
 // - t_s, mode, stage, status, fault: integers in disguise, exact.
+// - fatigue_std 1e-9 like μ̂; the paper run's observer writes "nan" there (it
+//   has no uncertainty estimate), and the same text on both sides matches.
 struct ColumnTolerance {
   const char* name;
   double abs_tol;
@@ -34,7 +36,7 @@ constexpr ColumnTolerance kTolerances[] = {
     {"omega_deg_s", 1e-5}, {"activation", 1e-9},   {"fatigue", 1e-9},          {"fatigue_estimate", 1e-9},
     {"u_fes", 1e-9},       {"current_mA", 1e-7},   {"tau_motor_Nm", 1e-6},     {"tau_fes_Nm", 1e-6},
     {"tau_passive_Nm", 1e-6}, {"tau_gravity_Nm", 1e-6}, {"mode", 0.0},          {"stage", 0.0},
-    {"status", 0.0},       {"fault", 0.0},
+    {"status", 0.0},       {"fault", 0.0},            {"fatigue_std", 1e-9},
 };
 
 std::string answer_path() { return KNEECTL_SOURCE_DIR "/tests/data/paper_answer.csv"; }
@@ -59,8 +61,10 @@ Comparison compare_to_answer(const Table& fresh, const Table& answer) {
     std::size_t worst_row = 0;
     for (std::size_t r = 0; r < a.size(); ++r) {
       const double dev = std::fabs(f[r] - a[r]);
-      const bool bad = !(dev <= ct.abs_tol);  // NaN compares false: an offence
-      if (!(dev <= worst)) {                  // also takes a NaN deviation, reported as inf
+      // NaN compares false: an offence, unless both sides are NaN written as the same text.
+      const bool same_nan = std::isnan(f[r]) && std::isnan(a[r]) && fresh.text[c][r] == answer.text[c][r];
+      const bool bad = !(dev <= ct.abs_tol) && !same_nan;
+      if (!(dev <= worst) && !same_nan) {     // also takes a NaN deviation, reported as inf
         worst = std::isnan(dev) ? INFINITY : dev;
         worst_row = r;
       }

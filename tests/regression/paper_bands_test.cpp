@@ -21,7 +21,7 @@ namespace {
 
 constexpr const char* kSpecHeader =
     "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
-    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault";
+    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std";
 constexpr std::size_t kPaperRows = 10001;  // ticks 0 … 10000 (spec §6, §8)
 
 struct CachedRun {
