@@ -54,6 +54,31 @@ void BM_ControllerTick(benchmark::State& state) {
 BENCHMARK_TEMPLATE(BM_ControllerTick, double);
 BENCHMARK_TEMPLATE(BM_ControllerTick, float);
 
+// The same tick with the fatigue estimator (issue 15) in place of the
+// observer: one EKF correction and one prediction (RK4 over the 5-state
+// model, 10 substeps, and F P Fᵀ) per tick.
+template <typename Scalar>
+void BM_ControllerTickEstimator(benchmark::State& state) {
+  const auto& traj = trajectory<Scalar>();
+  kneectl::ControllerConfig<Scalar> config = kneectl::bench::paper_config<Scalar>().controller;
+  config.estimator.enabled = true;
+  kneectl::HybridController<Scalar> controller(config);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    Scalar theta = traj.theta[k];
+    benchmark::DoNotOptimize(theta);
+    const kneectl::Command<Scalar> cmd = controller.tick(theta);
+    benchmark::DoNotOptimize(cmd);
+    if (++k == kPaperRecords) {
+      k = 0;
+      controller.reset();
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+BENCHMARK_TEMPLATE(BM_ControllerTickEstimator, double);
+BENCHMARK_TEMPLATE(BM_ControllerTickEstimator, float);
+
 // The same tick with every protection on, fed a full sensor sample (counter
 // checked), as firmware would call it.
 template <typename Scalar>

@@ -7,6 +7,7 @@
 // operator new) made during the measured units and prints them.
 //   tick / tick_float   one HybridController::tick (double / float)
 //   tick_protected[_float]  the same with every protection on (issue 10)
+//   tick_estimator[_float]  the paper tick with the fatigue estimator (issue 15)
 //   observer            one FatigueObserver::advance (10 RK4 substeps, 2 states)
 //   rhs                 one KneePlant::derivative
 //   rk4tick             one plant tick: RK4, 10 substeps
@@ -44,8 +45,10 @@ using kneectl::bench::kPaperTicks;
 volatile double g_sink = 0.0;  // keeps every result observable
 
 template <typename Scalar>
-double run_ticks(const kneectl::bench::PaperTrajectory<Scalar>& traj, std::uint64_t count) {
-  kneectl::HybridController<Scalar> controller(kneectl::bench::paper_config<Scalar>().controller);
+double run_ticks(const kneectl::bench::PaperTrajectory<Scalar>& traj, std::uint64_t count, bool estimator = false) {
+  kneectl::ControllerConfig<Scalar> config = kneectl::bench::paper_config<Scalar>().controller;
+  config.estimator.enabled = estimator;
+  kneectl::HybridController<Scalar> controller(config);
   double acc = 0.0;
   std::size_t k = 0;
   for (std::uint64_t i = 0; i < count; ++i) {
@@ -81,7 +84,8 @@ double run_protected_ticks(const kneectl::bench::PaperTrajectory<Scalar>& traj, 
 }
 
 int usage() {
-  std::fputs("usage: kneectl_instr tick|tick_float|tick_protected|tick_protected_float|observer|rhs|rk4tick|scenario "
+  std::fputs("usage: kneectl_instr tick|tick_float|tick_protected|tick_protected_float|tick_estimator|"
+             "tick_estimator_float|observer|rhs|rk4tick|scenario "
              "COUNT [DURATION_S SUBSTEPS]\n",
              stderr);
   return 2;
@@ -113,6 +117,10 @@ int main(int argc, char** argv) {
     acc = run_ticks(*traj, count);
   } else if (std::strcmp(what, "tick_float") == 0) {
     acc = run_ticks(*traj_f, count);
+  } else if (std::strcmp(what, "tick_estimator") == 0) {
+    acc = run_ticks(*traj, count, true);
+  } else if (std::strcmp(what, "tick_estimator_float") == 0) {
+    acc = run_ticks(*traj_f, count, true);
   } else if (std::strcmp(what, "tick_protected") == 0) {
     acc = run_protected_ticks(*traj, count);
   } else if (std::strcmp(what, "tick_protected_float") == 0) {

@@ -48,6 +48,13 @@ target_include_directories(fw_core INTERFACE ${KNEECTL_ROOT}/include ${CMAKE_CUR
                                              ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(fw_core SYSTEM INTERFACE ${KNEECTL_EIGEN_INCLUDE_DIR})
 target_compile_definitions(fw_core INTERFACE EIGEN_NO_DEBUG EIGEN_DONT_VECTORIZE EIGEN_NO_MALLOC)
+# The fatigue estimator (issue 15) is left out of this build: with it the
+# controller-only image is 34,072 B of flash and 2,112 B of static RAM
+# (expf brings newlib's errno and its 1 KB impure_data) against the budgets
+# of tests/firmware (23,552 B, 1,536 B), and HybridController<float> is 984 B
+# against 768 B. -DKNEECTL_FW_ESTIMATOR=ON builds it in to measure it.
+option(KNEECTL_FW_ESTIMATOR "firmware: build the fatigue estimator in (over the size budgets)" OFF)
+target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${KNEECTL_FW_ESTIMATOR}>)
 # -ffp-contract=off: the flag the host's kneectl::core carries as a usage
 # requirement (top-level CMakeLists.txt), given explicitly here because this
 # cross build does not use that target. g++ fuses a*b+c into VFMA by default

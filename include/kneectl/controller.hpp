@@ -74,6 +74,7 @@ struct ControllerConfig {
     if (ParamError e = safety.validate(); !e.ok()) return e;
     if (ParamError e = handover.validate(); !e.ok()) return e;
     if (estimator.enabled) {
+      if (!kHasFatigueEstimator) return {"fatigue_source", "observer or plant: this build has no estimator (KNEECTL_FATIGUE_ESTIMATOR=0)"};
       // The estimator integrates the whole model, so here it must be sound.
       if (ParamError e = estimator.validate(); !e.ok()) return e;
       if (ParamError e = model.shank.validate(); !e.ok()) return e;
@@ -133,7 +134,7 @@ struct ControllerState {
   Scalar applied_u_fes = Scalar(0);  // held by the stimulator over missed ticks
   std::uint32_t handover_ticks_left = 0;  // of a blend's fade
   SafetyState<Scalar> safety{};
-  FatigueEstimatorState<Scalar> estimator{};  // used with config.estimator.enabled only
+  EstimatorStateOf<Scalar> estimator{};  // used with config.estimator.enabled only
 };
 
 template <typename Scalar>
@@ -215,13 +216,7 @@ class HybridController {
       return false;
     state_.observer.fatigue_deficit = Scalar(1) - fatigue;
     state_.observer.activation = activation;
-    FatigueEstimatorState<Scalar>& e = state_.estimator;
-    e.z[estimator_index::fatigue_deficit] = Scalar(1) - fatigue;
-    e.z[estimator_index::activation] = activation;
-    for (const Eigen::Index i : {estimator_index::activation, estimator_index::fatigue_deficit}) {
-      FatigueEstimator<Scalar>::matrix(e).row(i).setZero();
-      FatigueEstimator<Scalar>::matrix(e).col(i).setZero();
-    }
+    estimator_.seed(state_.estimator, fatigue, activation);
     return true;
   }
 
@@ -467,7 +462,7 @@ class HybridController {
   Pid<Scalar> motor_pid_;
   Pid<Scalar> fes_pid_;
   FatigueObserver<Scalar> observer_;
-  FatigueEstimator<Scalar> estimator_;
+  EstimatorOf<Scalar> estimator_;
   // The scheduler and the supervisor are built from config_ where they are
   // used (cheap: a copy and one division), so their configs are not held twice.
   ControllerState<Scalar> state_{};

@@ -13,12 +13,24 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <type_traits>
 
 #include "kneectl/muscle_dynamics.hpp"
 #include "kneectl/parameters.hpp"
 #include "kneectl/rk4.hpp"
 
+// KNEECTL_FATIGUE_ESTIMATOR=0 builds the controller without the estimator
+// (its state, its model and its code), for a target whose flash and RAM
+// budget has no room for it: HybridController then holds NoFatigueEstimator
+// and refuses ControllerConfig::estimator.enabled. The firmware build does
+// this (firmware/CMakeLists.txt); the host library keeps it.
+#ifndef KNEECTL_FATIGUE_ESTIMATOR
+#define KNEECTL_FATIGUE_ESTIMATOR 1
+#endif
+
 namespace kneectl {
+
+inline constexpr bool kHasFatigueEstimator = KNEECTL_FATIGUE_ESTIMATOR != 0;
 
 namespace estimator_index {
 inline constexpr Eigen::Index theta = 0;
@@ -209,6 +221,7 @@ class FatigueEstimator {
     const Terms t = terms(z);
     const auto& d = m_.passive;
     const auto& c = m_.muscle;
+    const Scalar dgravity_dtheta = max_gravity_torque_Nm_ * std::cos(z[estimator_index::theta] + m_.shank.theta_eq_rad);
     const Scalar alpha = z[estimator_index::activation];
     const Scalar deficit = z[estimator_index::fatigue_deficit];
     const Scalar fatigue = one - deficit;
@@ -218,7 +231,7 @@ class FatigueEstimator {
     const Scalar inv_j = inv_inertia_per_kgm2_;
     Matrix a = Matrix::Zero();
     a(0, 1) = one;
-    a(1, 0) = (-t.dgravity_dtheta - dpassive_dphi - strength * dshape_dphi * t.velocity_gain * alpha * fatigue) * inv_j;
+    a(1, 0) = (-dgravity_dtheta - dpassive_dphi - strength * dshape_dphi * t.velocity_gain * alpha * fatigue) * inv_j;
     a(1, 1) = (-d.d2 - strength * t.shape * c.c3 * alpha * fatigue) * inv_j;
     a(1, 2) = strength * t.shape * t.velocity_gain * fatigue * inv_j;
     a(1, 3) = -strength * t.shape * t.velocity_gain * alpha * inv_j;
@@ -230,6 +243,16 @@ class FatigueEstimator {
     return a;
   }
 
+  // μ̂ and α̂ set from outside (a resumed session), taken as known.
+  void seed(FatigueEstimatorState<Scalar>& s, Scalar fatigue, Scalar activation) const noexcept {
+    s.z[estimator_index::fatigue_deficit] = Scalar(1) - fatigue;
+    s.z[estimator_index::activation] = activation;
+    for (const Eigen::Index i : {estimator_index::activation, estimator_index::fatigue_deficit}) {
+      matrix(s).row(i).setZero();
+      matrix(s).col(i).setZero();
+    }
+  }
+
   static Eigen::Map<Matrix> matrix(FatigueEstimatorState<Scalar>& s) noexcept { return Eigen::Map<Matrix>(s.p); }
   static Eigen::Map<const Matrix> matrix(const FatigueEstimatorState<Scalar>& s) noexcept {
     return Eigen::Map<const Matrix>(s.p);
@@ -237,7 +260,7 @@ class FatigueEstimator {
 
  private:
   struct Terms {
-    Scalar phi, shape, velocity_gain, gravity_Nm, dgravity_dtheta, passive_Nm, fes_Nm, flexion_stop, extension_stop;
+    Scalar phi, shape, velocity_gain, gravity_Nm, passive_Nm, fes_Nm, flexion_stop, extension_stop;
   };
   // The torques of eq 1 at z, the muscle's at s = 1 (as plant.hpp computes them).
   [[nodiscard]] Terms terms(const Vector& z) const noexcept {
@@ -248,7 +271,6 @@ class FatigueEstimator {
     t.phi = std::numbers::pi_v<Scalar> / Scalar(2) - (z[estimator_index::theta] + m_.shank.theta_eq_rad);
     const Scalar phi_dot = -z[estimator_index::omega];
     t.gravity_Nm = max_gravity_torque_Nm_ * std::sin(psi);
-    t.dgravity_dtheta = max_gravity_torque_Nm_ * std::cos(psi);
     t.flexion_stop = std::exp(d.d4 * t.phi);
     t.extension_stop = std::exp(d.d6 * t.phi);
     t.passive_Nm = d.d1 * (t.phi - d.phi0_rad) + d.d2 * phi_dot + d.d3 * t.flexion_stop - d.d5 * t.extension_stop;
@@ -291,5 +313,32 @@ class FatigueEstimator {
   Scalar initial_strength_variance_{};
   Scalar fatigue_q_per_activation_{};
 };
+
+// What HybridController holds with KNEECTL_FATIGUE_ESTIMATOR=0: no state,
+// no model, no code; never used, since validate() refuses the estimator.
+template <typename Scalar>
+struct NoFatigueEstimatorState {
+  [[nodiscard]] constexpr Scalar fatigue() const noexcept { return Scalar(1); }
+  [[nodiscard]] constexpr Scalar activation() const noexcept { return Scalar(0); }
+  [[nodiscard]] constexpr Scalar strength() const noexcept { return Scalar(1); }
+  [[nodiscard]] constexpr Scalar fatigue_std() const noexcept { return Scalar(0); }
+  [[nodiscard]] constexpr Scalar strength_std() const noexcept { return Scalar(0); }
+  [[nodiscard]] constexpr bool finite() const noexcept { return true; }
+};
+template <typename Scalar>
+struct NoFatigueEstimator {
+  constexpr NoFatigueEstimator(const PlantParams<Scalar>&, const FatigueEstimatorConfig<Scalar>&, Scalar,
+                               std::uint32_t) noexcept {}
+  constexpr void reset(NoFatigueEstimatorState<Scalar>&) const noexcept {}
+  constexpr void correct(NoFatigueEstimatorState<Scalar>&, Scalar) const noexcept {}
+  constexpr void predict(NoFatigueEstimatorState<Scalar>&, Scalar, Scalar, std::uint32_t = 1) const noexcept {}
+  constexpr void seed(NoFatigueEstimatorState<Scalar>&, Scalar, Scalar) const noexcept {}
+};
+
+template <typename Scalar>
+using EstimatorStateOf =
+    std::conditional_t<kHasFatigueEstimator, FatigueEstimatorState<Scalar>, NoFatigueEstimatorState<Scalar>>;
+template <typename Scalar>
+using EstimatorOf = std::conditional_t<kHasFatigueEstimator, FatigueEstimator<Scalar>, NoFatigueEstimator<Scalar>>;
 
 }  // namespace kneectl

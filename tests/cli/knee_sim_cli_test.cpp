@@ -522,7 +522,7 @@ TEST(KneeSimCsv, HeaderIsExactAndEveryTickHasOneRow) {
   EXPECT_EQ(r.out.substr(0, r.out.find('\n')), kHeader);
   const Csv csv = parse_csv(r.out);
   ASSERT_EQ(csv.rows.size(), 10001u);  // ticks 0 … 10000 (spec §6, §8)
-  for (const auto& row : csv.rows) ASSERT_EQ(row.size(), 18u);  // spec §7: 16 model columns, status, fault
+  for (const auto& row : csv.rows) ASSERT_EQ(row.size(), 19u);  // spec §7: 16 model columns, status, fault, fatigue_std
 }
 
 TEST(KneeSimCsv, TimeIsTickOverRateExactly) {

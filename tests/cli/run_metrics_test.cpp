@@ -199,7 +199,7 @@ TEST(CsvWriter, RowsRoundTripAndErrorIsRefMinusTheta) {
   ASSERT_EQ(text.substr(0, header.size() + 1), header + "\n");
   const std::string first = text.substr(header.size() + 1, text.find('\n', header.size() + 1) - header.size() - 1);
   EXPECT_EQ(first.substr(0, 5), "0.07,");
-  EXPECT_EQ(first.substr(first.size() - 9), ",2,3,24,1");  // mode, stage, status bits 3|4, fault 1
+  EXPECT_EQ(first.substr(first.size() - 11), ",2,3,24,1,0");  // mode, stage, status bits 3|4, fault 1, fatigue_std 0
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3);
   // Every field reads back to the exact double written.
   double ref_back = 0.0;

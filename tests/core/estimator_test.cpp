@@ -42,8 +42,8 @@ std::vector<double> estimates(const kneectl::ClosedLoopConfig<Scalar>& cfg, doub
   return out;
 }
 
-// Stated tolerance: the float run's μ̂ stays within 2e-3 of the double run's
-// at every tick of the 100 s mismatched run (the filter corrects both from
+// Stated tolerance: the float run's μ̂ stays within 1e-4 of the double run's
+// at every tick of the 100 s mismatched run (measured: 8e-6) (the filter corrects both from
 // the same θ, so float rounding does not accumulate), and within 1e-4 of the
 // plant's μ with a nominal patient, as double must.
 TEST(FatigueEstimator, FloatFollowsDouble) {
@@ -53,7 +53,7 @@ TEST(FatigueEstimator, FloatFollowsDouble) {
   double worst = 0.0;
   for (std::size_t k = 0; k < d.size(); ++k) worst = std::max(worst, std::abs(d[k] - f[k]));
   std::printf("max |mu_hat(float) - mu_hat(double)| = %.3g\n", worst);
-  EXPECT_LE(worst, 2e-3);
+  EXPECT_LE(worst, 1e-4);
 
   kneectl::ClosedLoopConfig<float> nominal{};
   nominal.fatigue_source = kneectl::FatigueSource::estimator;

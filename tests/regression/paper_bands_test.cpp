@@ -64,9 +64,15 @@ TEST_P(ScenarioRun, ExitsZeroWithSpecHeaderAndAllRows) {
   EXPECT_EQ(header_line, kSpecHeader);
   EXPECT_EQ(r.table.rows(), kPaperRows);
   for (std::size_t c = 0; c < r.table.header.size(); ++c)
-    for (std::size_t row = 0; row < r.table.rows(); ++row)
+    for (std::size_t row = 0; row < r.table.rows(); ++row) {
+      // The observer has no uncertainty estimate: its fatigue_std is "nan" on every row (issue 15).
+      if (r.table.header[c] == "fatigue_std") {
+        ASSERT_EQ(r.table.text[c][row], "nan") << "row " << row;
+        continue;
+      }
       ASSERT_TRUE(std::isfinite(r.table.values[c][row]))
           << "column " << r.table.header[c] << " row " << row << ": '" << r.table.text[c][row] << "'";
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenarios, ScenarioRun, ::testing::Values("paper", "fes_only", "robot_only"),
