@@ -2,10 +2,12 @@
 # object and of fw_ctrl_only.elf (start-up + C API + controller, no plant),
 # checked against a budget. Issue 6 set 16 KiB; issue 10 (safety supervisor,
 # PID anti-windup, C API v1) aimed at 20 KiB and measured 21.4 KiB; issue 12's
-# blend hand-over and feed-forward add 1.1 KiB (22.3 KiB). The budget is
-# 23 KiB: a ratchet against unnoticed growth, not the issue's target, which
-# is missed (see the issue notes; the C API's field-name table is the first
-# thing to shrink). RAM holds the 1 KiB C API storage.
+# blend hand-over and feed-forward add 1.1 KiB (22.3 KiB); the hysteresis
+# scheduler and issue 15's estimator entry points in the C API bring it to
+# 23,560 B. The budget is 24 KiB: a ratchet against unnoticed growth, not
+# issue 10's target, which is missed (see the issue notes; the C API's
+# field-name table is the first thing to shrink). RAM holds the 1 KiB C API
+# storage.
 #   cmake -DSIZE=… -DELF=… -DOBJECT=… -DFLASH_BUDGET=… -DRAM_BUDGET=… -P size_report.cmake
 foreach(var SIZE ELF OBJECT FLASH_BUDGET RAM_BUDGET)
   if(NOT DEFINED ${var})
