@@ -114,6 +114,29 @@ KNEECTL_AT(kneectl_command, fatigue_estimate, 36);
 KNEECTL_AT(kneectl_command, mode, 40);
 KNEECTL_AT(kneectl_command, status, 44);
 KNEECTL_AT(kneectl_command, fault, 48);
+static_assert(sizeof(kneectl_pid_options) == 24);
+KNEECTL_AT(kneectl_pid_options, anti_windup, 0);
+KNEECTL_AT(kneectl_pid_options, tracking_time_constant_s, 4);
+KNEECTL_AT(kneectl_pid_options, integral_min, 8);
+KNEECTL_AT(kneectl_pid_options, integral_max, 12);
+KNEECTL_AT(kneectl_pid_options, derivative_filter_tau_s, 16);
+KNEECTL_AT(kneectl_pid_options, derivative_on, 20);
+static_assert(sizeof(kneectl_model_params) == 64);
+KNEECTL_AT(kneectl_model_params, mass_kg, 0);
+KNEECTL_AT(kneectl_model_params, phi0_rad, 20);
+KNEECTL_AT(kneectl_model_params, c0, 48);
+KNEECTL_AT(kneectl_model_params, c3, 60);
+static_assert(sizeof(kneectl_options) == 140);
+KNEECTL_AT(kneectl_options, struct_size, 0);
+KNEECTL_AT(kneectl_options, recovery_threshold, 4);
+KNEECTL_AT(kneectl_options, motor_pid, 8);
+KNEECTL_AT(kneectl_options, fes_pid, 32);
+KNEECTL_AT(kneectl_options, handover_type, 56);
+KNEECTL_AT(kneectl_options, feedforward, 60);
+KNEECTL_AT(kneectl_options, preactivate_s, 64);
+KNEECTL_AT(kneectl_options, fade_s, 68);
+KNEECTL_AT(kneectl_options, fatigue_source, 72);
+KNEECTL_AT(kneectl_options, model, 76);
 static_assert(sizeof(kneectl_controller) == KNEECTL_CONTROLLER_STORAGE_BYTES + 8);
 KNEECTL_AT(kneectl_controller, storage, 0);
 KNEECTL_AT(kneectl_controller, initialized, KNEECTL_CONTROLLER_STORAGE_BYTES);
@@ -153,6 +176,14 @@ static_assert(KNEECTL_REFERENCE_SINE == static_cast<int>(kneectl::ReferenceType:
 static_assert(KNEECTL_SCHEDULER_PDT == static_cast<int>(kneectl::SchedulerType::pdt));
 static_assert(KNEECTL_SCHEDULER_FES_ONLY == static_cast<int>(kneectl::SchedulerType::fes_only));
 static_assert(KNEECTL_SCHEDULER_ROBOT_ONLY == static_cast<int>(kneectl::SchedulerType::robot_only));
+static_assert(KNEECTL_SCHEDULER_HYSTERESIS == static_cast<int>(kneectl::SchedulerType::hysteresis));
+static_assert(KNEECTL_ANTI_WINDUP_NONE == static_cast<int>(kneectl::AntiWindup::none));
+static_assert(KNEECTL_ANTI_WINDUP_CONDITIONAL_INTEGRATION == static_cast<int>(kneectl::AntiWindup::conditional_integration));
+static_assert(KNEECTL_ANTI_WINDUP_BACK_CALCULATION == static_cast<int>(kneectl::AntiWindup::back_calculation));
+static_assert(KNEECTL_DERIVATIVE_ON_ERROR == static_cast<int>(kneectl::DerivativeOn::error));
+static_assert(KNEECTL_DERIVATIVE_ON_MEASUREMENT == static_cast<int>(kneectl::DerivativeOn::measurement));
+static_assert(KNEECTL_HANDOVER_INSTANT == static_cast<int>(kneectl::HandoverType::instant));
+static_assert(KNEECTL_HANDOVER_BLEND == static_cast<int>(kneectl::HandoverType::blend));
 static_assert(KNEECTL_TRANSFER_HOLD == static_cast<int>(kneectl::TransferPolicy::hold));
 static_assert(KNEECTL_TRANSFER_RESET == static_cast<int>(kneectl::TransferPolicy::reset));
 
@@ -278,6 +309,8 @@ constexpr Renamed renamed[] = {
     {"scheduler", "dwell_s", "scheduler.dwell_ticks"},
     {"", "substeps", "observer.substeps"},
     {"", "max_current_mA", "safety.max_current_mA"},
+    // hysteresis: kneectl_init() uses the default 0.98 (kneectl_default_options()).
+    {"scheduler", "recovery_threshold", "options.recovery_threshold"},
 };
 
 // path == section "." core, or == core for section "".
@@ -342,7 +375,7 @@ constexpr const char* struct_size_expected = "sizeof(kneectl_params) of this lib
 kneectl::ParamError to_config(const kneectl_params& p, Config& c) noexcept {
   if (p.struct_size != sizeof(kneectl_params)) return {"struct_size", struct_size_expected};
   if (p.reference.type > KNEECTL_REFERENCE_SINE) return {"reference.type", "ramp_hold, ramp or sine"};
-  if (p.scheduler.type > KNEECTL_SCHEDULER_ROBOT_ONLY) return {"scheduler.type", "pdt, fes_only or robot_only"};
+  if (p.scheduler.type > KNEECTL_SCHEDULER_HYSTERESIS) return {"scheduler.type", "pdt, fes_only, robot_only or hysteresis"};
   if (p.transfer > KNEECTL_TRANSFER_RESET) return {"transfer", "hold or reset"};
   c.rate_hz = p.rate_hz;
   c.reference.type = static_cast<kneectl::ReferenceType>(p.reference.type);
@@ -414,9 +447,156 @@ kneectl_error init_controller(kneectl_controller* ctrl, const kneectl_params* pa
   return KNEECTL_OK;
 }
 
+// ---- kneectl_options --------------------------------------------------------------
+// The option fields the core validates, under their C path. Each sub-config
+// is validated on its own so the error names the options field; a cross-check
+// only ControllerConfig::validate() makes keeps its params path.
+struct OptionPath {
+  const char* core;
+  const char* c;
+};
+constexpr OptionPath motor_pid_paths[] = {
+    {"tracking_time_constant_s", "options.motor_pid.tracking_time_constant_s"},
+    {"integral_min", "options.motor_pid.integral_min"},
+    {"integral_max", "options.motor_pid.integral_max"},
+    {"derivative_filter_tau_s", "options.motor_pid.derivative_filter_tau_s"},
+};
+constexpr OptionPath fes_pid_paths[] = {
+    {"tracking_time_constant_s", "options.fes_pid.tracking_time_constant_s"},
+    {"integral_min", "options.fes_pid.integral_min"},
+    {"integral_max", "options.fes_pid.integral_max"},
+    {"derivative_filter_tau_s", "options.fes_pid.derivative_filter_tau_s"},
+};
+constexpr OptionPath model_paths[] = {
+    {"mass_kg", "options.model.mass_kg"},     {"com_distance_m", "options.model.com_distance_m"},
+    {"inertia_kgm2", "options.model.inertia_kgm2"}, {"gravity_mps2", "options.model.gravity_mps2"},
+    {"theta_eq_rad", "options.model.theta_eq_rad"}, {"phi0_rad", "options.model.phi0_rad"},
+    {"d1", "options.model.d1"}, {"d2", "options.model.d2"}, {"d3", "options.model.d3"},
+    {"d4", "options.model.d4"}, {"d5", "options.model.d5"}, {"d6", "options.model.d6"},
+    {"c0", "options.model.c0"}, {"c1", "options.model.c1"}, {"c2", "options.model.c2"},
+    {"c3", "options.model.c3"},
+};
+
+template <std::size_t N>
+kneectl::ParamError option_path(const kneectl::ParamError& e, const OptionPath (&paths)[N]) noexcept {
+  for (const OptionPath& p : paths)
+    if (same_text(p.core, e.field)) return {p.c, e.expected};
+  return e;  // a params field (e.g. a gain), already named by to_config()
+}
+
+kneectl::PidConfig<float> with_options(kneectl::PidConfig<float> pid, const kneectl_pid_options& o) noexcept {
+  pid.anti_windup = static_cast<kneectl::AntiWindup>(o.anti_windup);
+  pid.derivative_on = static_cast<kneectl::DerivativeOn>(o.derivative_on);
+  pid.tracking_time_constant_s = o.tracking_time_constant_s;
+  pid.integral_min = o.integral_min;
+  pid.integral_max = o.integral_max;
+  pid.derivative_filter_tau_s = o.derivative_filter_tau_s;
+  return pid;
+}
+
+kneectl_pid_options to_c_options(const kneectl::PidConfig<float>& pid) noexcept {
+  return {static_cast<std::uint32_t>(pid.anti_windup), pid.tracking_time_constant_s, pid.integral_min,
+          pid.integral_max,  pid.derivative_filter_tau_s,  static_cast<std::uint32_t>(pid.derivative_on)};
+}
+
+constexpr const char* options_size_expected = "sizeof(kneectl_options) of this library: fill with kneectl_default_options()";
+
+// params through to_config(), then the options on top; the same checks as
+// kneectl_init() plus the options'.
+kneectl::ParamError to_config(const kneectl_params& p, const kneectl_options& o, Config& c) noexcept {
+  if (o.struct_size != sizeof(kneectl_options)) return {"options.struct_size", options_size_expected};
+  if (o.motor_pid.anti_windup > KNEECTL_ANTI_WINDUP_BACK_CALCULATION)
+    return {"options.motor_pid.anti_windup", "none, conditional_integration or back_calculation"};
+  if (o.fes_pid.anti_windup > KNEECTL_ANTI_WINDUP_BACK_CALCULATION)
+    return {"options.fes_pid.anti_windup", "none, conditional_integration or back_calculation"};
+  if (o.motor_pid.derivative_on > KNEECTL_DERIVATIVE_ON_MEASUREMENT)
+    return {"options.motor_pid.derivative_on", "error or measurement"};
+  if (o.fes_pid.derivative_on > KNEECTL_DERIVATIVE_ON_MEASUREMENT)
+    return {"options.fes_pid.derivative_on", "error or measurement"};
+  if (o.handover_type > KNEECTL_HANDOVER_BLEND) return {"options.handover_type", "instant or blend"};
+  if (o.fatigue_source > KNEECTL_FATIGUE_SOURCE_ESTIMATOR) return {"options.fatigue_source", "observer or estimator"};
+  // The options first, so a hysteresis threshold pair is judged with the
+  // caller's recovery_threshold, not the default.
+  c.scheduler.recovery_threshold = o.recovery_threshold;
+  if (p.struct_size == sizeof(kneectl_params) && p.scheduler.type == KNEECTL_SCHEDULER_HYSTERESIS &&
+      !(o.recovery_threshold > p.scheduler.fatigue_threshold && o.recovery_threshold <= 1.0f))
+    return {"options.recovery_threshold", "a finite number in (scheduler.fatigue_threshold, 1]"};
+  if (kneectl::ParamError e = to_config(p, c); !e.ok()) return e;
+  c.scheduler.recovery_threshold = o.recovery_threshold;
+  c.motor_pid = with_options(c.motor_pid, o.motor_pid);
+  c.fes_pid = with_options(c.fes_pid, o.fes_pid);
+  if (kneectl::ParamError e = c.motor_pid.validate(); !e.ok()) return option_path(e, motor_pid_paths);
+  if (kneectl::ParamError e = c.fes_pid.validate(); !e.ok()) return option_path(e, fes_pid_paths);
+  c.handover.type = static_cast<kneectl::HandoverType>(o.handover_type);
+  c.handover.feedforward = o.feedforward != 0u;
+  c.handover.preactivate_s = o.preactivate_s;
+  c.handover.fade_s = o.fade_s;
+  if (!(o.preactivate_s >= 0.0f && o.preactivate_s <= 60.0f)) return {"options.preactivate_s", "a number in [0, 60] s"};
+  if (!(o.fade_s >= 0.0f && o.fade_s <= 60.0f)) return {"options.fade_s", "a number in [0, 60] s"};
+  const kneectl_model_params& m = o.model;
+  c.model.shank = {m.mass_kg, m.com_distance_m, m.inertia_kgm2, m.gravity_mps2, m.theta_eq_rad};
+  c.model.passive = {m.phi0_rad, m.d1, m.d2, m.d3, m.d4, m.d5, m.d6};
+  c.model.muscle.c0 = m.c0;
+  c.model.muscle.c1 = m.c1;
+  c.model.muscle.c2 = m.c2;
+  c.model.muscle.c3 = m.c3;
+  c.model.muscle.dynamics = c.observer;  // the C API's one muscle model
+  // The core leaves the model unchecked (flash); a C caller gets it checked.
+  if (kneectl::ParamError e = c.model.shank.validate(); !e.ok()) return option_path(e, model_paths);
+  if (kneectl::ParamError e = c.model.passive.validate(); !e.ok()) return option_path(e, model_paths);
+  if (kneectl::ParamError e = c.model.muscle.validate(); !e.ok()) return option_path(e, model_paths);
+  c.estimator.enabled = o.fatigue_source == KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
+  const kneectl::ParamError e = c.validate();
+  return e.ok() ? e : c_field_path(e, c);
+}
+
 }  // namespace
 
 extern "C" {
+
+void kneectl_default_options(kneectl_options* options) {
+  if (options == nullptr) return;
+  const Config c{};
+  kneectl_options& o = *options;
+  o = kneectl_options{};
+  o.struct_size = sizeof(kneectl_options);
+  o.recovery_threshold = c.scheduler.recovery_threshold;
+  o.motor_pid = to_c_options(c.motor_pid);
+  o.fes_pid = to_c_options(c.fes_pid);
+  o.handover_type = static_cast<std::uint32_t>(c.handover.type);
+  o.feedforward = c.handover.feedforward ? 1u : 0u;
+  o.preactivate_s = c.handover.preactivate_s;
+  o.fade_s = c.handover.fade_s;
+  o.fatigue_source = c.estimator.enabled ? KNEECTL_FATIGUE_SOURCE_ESTIMATOR : KNEECTL_FATIGUE_SOURCE_OBSERVER;
+  const kneectl::PlantParams<float>& m = c.model;
+  o.model = {m.shank.mass_kg,   m.shank.com_distance_m, m.shank.inertia_kgm2, m.shank.gravity_mps2,
+             m.shank.theta_eq_rad, m.passive.phi0_rad, m.passive.d1,       m.passive.d2,
+             m.passive.d3,      m.passive.d4,          m.passive.d5,        m.passive.d6,
+             m.muscle.c0,       m.muscle.c1,           m.muscle.c2,         m.muscle.c3};
+}
+
+kneectl_error kneectl_validate_options(const kneectl_params* params, const kneectl_options* options,
+                                       const char** field, const char** expected) {
+  if (params == nullptr || options == nullptr) return KNEECTL_ERROR_NULL;
+  Config c{};
+  const kneectl::ParamError e = to_config(*params, *options, c);
+  if (e.ok()) return KNEECTL_OK;
+  if (field != nullptr) *field = e.field;
+  if (expected != nullptr) *expected = e.expected;
+  return same_text(e.field, "options.struct_size") ? KNEECTL_ERROR_STRUCT_SIZE : error_code(e);
+}
+
+kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_params* params,
+                                        const kneectl_options* options) {
+  if (ctrl == nullptr || params == nullptr || options == nullptr) return KNEECTL_ERROR_NULL;
+  ctrl->initialized = 0;
+  Config c{};
+  const kneectl::ParamError e = to_config(*params, *options, c);
+  if (!e.ok()) return same_text(e.field, "options.struct_size") ? KNEECTL_ERROR_STRUCT_SIZE : error_code(e);
+  ::new (static_cast<void*>(ctrl->storage.bytes)) Controller(c);
+  ctrl->initialized = initialized_magic;
+  return KNEECTL_OK;
+}
 
 uint32_t kneectl_api_version(void) { return KNEECTL_API_VERSION; }
 

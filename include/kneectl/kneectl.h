@@ -57,8 +57,15 @@ enum {
   KNEECTL_REFERENCE_SINE = 2       /* offset + amplitude · sin(2π f t) */
 };
 
-/* Scheduler types (spec §5). */
-enum { KNEECTL_SCHEDULER_PDT = 0, KNEECTL_SCHEDULER_FES_ONLY = 1, KNEECTL_SCHEDULER_ROBOT_ONLY = 2 };
+/* Scheduler types (spec §5). HYSTERESIS: FES until μ̂ < fatigue_threshold,
+ * the motor until μ̂ >= kneectl_options.recovery_threshold (0.98 with
+ * kneectl_init(), which then needs fatigue_threshold < 0.98). */
+enum {
+  KNEECTL_SCHEDULER_PDT = 0,
+  KNEECTL_SCHEDULER_FES_ONLY = 1,
+  KNEECTL_SCHEDULER_ROBOT_ONLY = 2,
+  KNEECTL_SCHEDULER_HYSTERESIS = 3
+};
 
 /* What the incoming loop's integrator does at a mode change (spec §4 step 4). */
 enum { KNEECTL_TRANSFER_HOLD = 0, KNEECTL_TRANSFER_RESET = 1 };
@@ -105,9 +112,11 @@ typedef struct kneectl_reference_params {
   float frequency_hz;      /* sine */
 } kneectl_reference_params;
 
-/* Gains and output limits. The C++ PidConfig options (anti-windup, integral
- * clamp, derivative filter, derivative on measurement; docs/pid.md) are not in
- * API v1: they are off, the paper's PID. */
+
+/* Gains and output limits. The PID options (anti-windup, integral clamp,
+ * derivative filter, derivative on measurement; docs/pid.md) are in
+ * kneectl_options (kneectl_init_with_options); kneectl_init() leaves them off,
+ * the paper's PID. */
 typedef struct kneectl_pid_params {
   float kp;          /* output per rad */
   float ki;          /* output per rad·s */
@@ -198,6 +207,58 @@ typedef struct kneectl_command {
   uint32_t fault;            /* KNEECTL_FAULT_*: the latched cause, NONE while driving */
 } kneectl_command;
 
+/* ---- Options beyond the paper (kneectl_init_with_options) -------------------
+ * Added to API v1 without changing kneectl_params: everything below is new
+ * types and functions, so a v1 caller that never uses them is unaffected.
+ * kneectl_default_options() gives the paper's behaviour (kneectl_init()'s). */
+
+/* PID integrator protection and derivative options (docs/pid.md). */
+enum {
+  KNEECTL_ANTI_WINDUP_NONE = 0,                    /* the paper's plain PID */
+  KNEECTL_ANTI_WINDUP_CONDITIONAL_INTEGRATION = 1, /* no increment that pushes a limited output further out */
+  KNEECTL_ANTI_WINDUP_BACK_CALCULATION = 2         /* (u_sat − u) fed back with tracking_time_constant_s */
+};
+enum { KNEECTL_DERIVATIVE_ON_ERROR = 0, KNEECTL_DERIVATIVE_ON_MEASUREMENT = 1 };
+
+/* Motor <-> FES hand-over (docs/model.md section 10). */
+enum { KNEECTL_HANDOVER_INSTANT = 0, KNEECTL_HANDOVER_BLEND = 1 };
+
+/* Where μ̂ comes from: the open-loop observer (the paper) or the estimator
+ * corrected by the measured angle (docs/model.md section 11). */
+enum { KNEECTL_FATIGUE_SOURCE_OBSERVER = 0, KNEECTL_FATIGUE_SOURCE_ESTIMATOR = 1 };
+
+typedef struct kneectl_pid_options {
+  uint32_t anti_windup;            /* KNEECTL_ANTI_WINDUP_* */
+  float tracking_time_constant_s;  /* back-calculation T_t, >= 0; 0: sqrt(kd/ki), else kp/ki */
+  float integral_min;              /* clamp of ki·∫e dt in output units, <= 0; -INFINITY: none */
+  float integral_max;              /* >= 0; +INFINITY: none */
+  float derivative_filter_tau_s;   /* first-order filter on the D input, >= 0; 0: off */
+  uint32_t derivative_on;          /* KNEECTL_DERIVATIVE_ON_* */
+} kneectl_pid_options;
+
+/* The controller's model of the patient (the knee_sim keys controller.model.*):
+ * used by the feed-forward, the blend's inverse muscle model and the
+ * estimator. The muscle's time constants are params.observer's. Default: the
+ * paper plant (config/paper.yaml). */
+typedef struct kneectl_model_params {
+  float mass_kg, com_distance_m, inertia_kgm2, gravity_mps2, theta_eq_rad; /* shank (eq 1) */
+  float phi0_rad, d1, d2, d3, d4, d5, d6;                                  /* passive torque (eq 2) */
+  float c0, c1, c2, c3;                                                    /* muscle torque (eq 3) */
+} kneectl_model_params;
+
+typedef struct kneectl_options {
+  uint32_t struct_size;            /* sizeof(kneectl_options); set by kneectl_default_options() */
+  float recovery_threshold;        /* μ_rec of KNEECTL_SCHEDULER_HYSTERESIS, in (fatigue_threshold, 1] */
+  kneectl_pid_options motor_pid;
+  kneectl_pid_options fes_pid;
+  uint32_t handover_type;          /* KNEECTL_HANDOVER_* */
+  uint32_t feedforward;            /* nonzero: gravity + passive torque at the reference, to both loops */
+  float preactivate_s;             /* blend: FES starts this long before a known motor->FES boundary */
+  float fade_s;                    /* blend: the outgoing actuator fades to 0 over this window */
+  uint32_t fatigue_source;         /* KNEECTL_FATIGUE_SOURCE_* */
+  kneectl_model_params model;
+} kneectl_options;
+
 /* Storage for one controller, sized and aligned for the C++ object it holds
  * (checked at compile time in kneectl_c.cpp, which also keeps headroom for
  * the controller to grow, e.g. a fatigue estimator, without changing this
@@ -277,6 +338,22 @@ kneectl_error kneectl_init_estimator(kneectl_controller* ctrl, const kneectl_par
 /* The standard deviation of μ̂ now. The estimator's; NAN after
  * kneectl_init(), whose open-loop observer has no uncertainty estimate. */
 kneectl_error kneectl_fatigue_std(const kneectl_controller* ctrl, float* std_dev);
+
+/* The paper's behaviour: no anti-windup, instant hand-over, no feed-forward,
+ * the observer, the paper plant as the model, recovery_threshold 0.98. */
+void kneectl_default_options(kneectl_options* options);
+
+/* As kneectl_validate_params() for params together with options; option
+ * fields are named "options.<path>", e.g. "options.motor_pid.integral_min",
+ * "options.recovery_threshold", "options.model.mass_kg". A wrong
+ * options->struct_size is KNEECTL_ERROR_STRUCT_SIZE ("options.struct_size"). */
+kneectl_error kneectl_validate_options(const kneectl_params* params, const kneectl_options* options,
+                                       const char** field, const char** expected);
+
+/* kneectl_init() with options; kneectl_init(ctrl, p) is
+ * kneectl_init_with_options(ctrl, p, &defaults). */
+kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_params* params,
+                                        const kneectl_options* options);
 
 #ifdef __cplusplus
 }

@@ -23,3 +23,8 @@ target_compile_options(capi_v1_test PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(capi_v1_test PRIVATE kneectl_c m)
 add_test(NAME capi_v1_test COMMAND capi_v1_test)
 set_tests_properties(capi_v1_test PROPERTIES LABELS capi)
+
+# kneectl_options (issue 12 in C): PID options, blend + feed-forward,
+# hysteresis, the model and the estimator, each bit for bit the C++ run.
+kneectl_add_gtest(capi_options_test capi_options_test.cpp)
+target_link_libraries(capi_options_test PRIVATE kneectl_c)

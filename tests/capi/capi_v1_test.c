@@ -109,7 +109,7 @@ static const field_case field_cases[] = {
     BAD(fes_pid.output_min, F32, -0.5),
     BAD(fes_pid.output_max, F32, 2.0),
     BAD(transfer, U32, 2.0),
-    BAD(scheduler.type, U32, 3.0),
+    BAD(scheduler.type, U32, 4.0),
     BAD(scheduler.fatigue_threshold, F32, 1.5),
     BAD(scheduler.dwell_ticks, U64, -1.0), /* UINT64_MAX: dwell + period overflows */
     BAD(scheduler.period_ticks, U64, 0.0),

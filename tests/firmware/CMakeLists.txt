@@ -114,7 +114,7 @@ add_test(NAME firmware_no_heap_no_double
 
 add_test(NAME firmware_controller_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_CTRL_ELF} -DOBJECT=${KNEECTL_FW_CAPI_LIB}
-          -DFLASH_BUDGET=24576 -DRAM_BUDGET=1536 -P ${fw_dir}/size_report.cmake)
+          -DFLASH_BUDGET=25600 -DRAM_BUDGET=1536 -P ${fw_dir}/size_report.cmake)
 
 set_tests_properties(firmware_paper_qemu firmware_matches_host firmware_ctrl_only_qemu
   firmware_exit_status_propagates firmware_no_heap_no_double firmware_controller_size

@@ -4,7 +4,9 @@
 # PID anti-windup, C API v1) aimed at 20 KiB and measured 21.4 KiB; issue 12's
 # blend hand-over and feed-forward add 1.1 KiB (22.3 KiB); the hysteresis
 # scheduler and issue 15's estimator entry points in the C API bring it to
-# 23,560 B. The budget is 24 KiB: a ratchet against unnoticed growth, not
+# 23,560 B, and kneectl_options (PID options, blend, hysteresis, model, with
+# their field-path checks) to 25,024 B. The budget is 25 KiB: a ratchet
+# against unnoticed growth, not
 # issue 10's target, which is missed (see the issue notes; the C API's
 # field-name table is the first thing to shrink). RAM holds the 1 KiB C API
 # storage.
