@@ -120,6 +120,10 @@ target_compile_definitions(fw_rt_fault PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL
 kneectl_fw_executable(fw_rt_stall ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_stall PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_STALL_AT_TICK=500)
 kneectl_fw_executable(fw_rt_product PRODUCT ${KNEECTL_FW_RT_SOURCES})
+# The product image with a tick that hangs at tick 50: watchdog NMI, outputs
+# off, reset on the second expiry, then it stays safe (the fault latch).
+kneectl_fw_executable(fw_rt_product_hang PRODUCT ${KNEECTL_FW_RT_SOURCES})
+target_compile_definitions(fw_rt_product_hang PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_HANG_AT_TICK=50)
 
 # Every public header compiles for the target on its own: one TU per header.
 file(GLOB KNEECTL_PUBLIC_HEADERS CONFIGURE_DEPENDS

@@ -70,6 +70,14 @@ SECTIONS
   } > RAM AT > CODE
   __data_load = LOADADDR(.data);
 
+  /* Survives a reset (not zeroed, not loaded): the fault latch of startup.cpp. */
+  .noinit (NOLOAD) :
+  {
+    . = ALIGN(4);
+    *(.noinit .noinit.*)
+    . = ALIGN(4);
+  } > RAM
+
   .bss (NOLOAD) :
   {
     . = ALIGN(4);

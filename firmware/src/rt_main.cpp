@@ -8,7 +8,8 @@
 // A block the reader refuses, or params kneectl_init() refuses, leave the
 // outputs disabled: no tick runs, the fault is reported (source
 // KNEECTL_FW_FAULT_PARAMS, code 100 + kneectl_blob_error or 200 + the
-// rt::start() error).
+// rt::start() error). So does a fault latched before the last reset
+// (code 300 + its source; startup.cpp).
 //
 // Test builds (KNEECTL_FW_SEMIHOSTING) run the paper scenario's ticks
 // (ClosedLoopConfig<float>{}: 10,001) and print the figures of
@@ -35,6 +36,7 @@
 extern "C" {
 extern const unsigned char __params_start[];
 extern const unsigned char __params_end[];
+extern volatile std::uint32_t kneectl_fw_fault_latch[2];  // startup.cpp
 }
 
 namespace {
@@ -101,17 +103,18 @@ inline void idle() noexcept {
 }
 
 // Outputs stay off; the fault goes to the HAL.
-int refuse(std::uint32_t code, const char* what) noexcept {
+int refuse(std::uint32_t code, const char* why, const char* detail) noexcept {
   kneectl_hal_disable_outputs();
   kneectl_hal_report_fault(KNEECTL_FW_FAULT_PARAMS, code);
 #if defined(KNEECTL_FW_SEMIHOSTING)
-  put("params refused: ");
-  put(what);
+  put(why);
+  put(detail);
   put("\n");
   text::put_line_uint(put, "rt_ticks", kneectl_fw::rt::stats().ticks);
   return 5;
 #else
-  static_cast<void>(what);
+  static_cast<void>(why);
+  static_cast<void>(detail);
   for (;;) asm volatile("wfi");
 #endif
 }
@@ -120,13 +123,17 @@ int refuse(std::uint32_t code, const char* what) noexcept {
 
 extern "C" int kneectl_fw_main() {
   kneectl_hal_init();  // outputs disabled
+  // A fault handler ran before the last reset (the watchdog's, typically):
+  // stay safe. Only a power cycle (RAM lost) clears the latch.
+  if (kneectl_fw_fault_latch[0] == 0x544C5546u)  // "FULT", as startup.cpp writes it
+    return refuse(300u + kneectl_fw_fault_latch[1], "not started: ", "a fault before the last reset");
   kneectl_params params;
 #if defined(KNEECTL_FW_DEFAULT_PARAMS)
   kneectl_default_params(&params);
 #else
   const auto sector = static_cast<std::size_t>(__params_end - __params_start);
   const kneectl_blob_error be = kneectl_params_blob_read(__params_start, sector, &params);
-  if (be != KNEECTL_BLOB_OK) return refuse(100u + static_cast<std::uint32_t>(be), kneectl_blob_error_name(be));
+  if (be != KNEECTL_BLOB_OK) return refuse(100u + static_cast<std::uint32_t>(be), "params refused: ", kneectl_blob_error_name(be));
 #endif
 
   [[maybe_unused]] const kneectl::ClosedLoopConfig<float> bench{};
@@ -145,7 +152,7 @@ extern "C" int kneectl_fw_main() {
   kneectl_fw::supervisor_probe_init(params);
 #endif
   const kneectl_error se = kneectl_fw::rt::start(params, run_ticks);
-  if (se != KNEECTL_OK) return refuse(200u + static_cast<std::uint32_t>(se), "kneectl_init or rate_hz");
+  if (se != KNEECTL_OK) return refuse(200u + static_cast<std::uint32_t>(se), "params refused: ", "kneectl_init or rate_hz");
 
   // Idle: everything happens in SysTick and PendSV.
   while (!kneectl_fw::rt::done()) idle();

@@ -5,7 +5,10 @@
 // Faults (HardFault, MemManage, BusFault, UsageFault, NMI, an unexpected
 // interrupt) first put the outputs in the safe state through the HAL
 // (kneectl_hal_disable_outputs(), hal.h), then report the fault to the HAL.
-// An NMI whose source is the watchdog is reported as the watchdog.
+// An NMI whose source is the watchdog is reported as the watchdog. The fault
+// is also latched in RAM that a reset does not clear (.noinit), so that after
+// the watchdog's reset the firmware stays in the safe state (rt_main.cpp)
+// until the board loses power.
 // Test builds (KNEECTL_FW_SEMIHOSTING) then print the fault's name and end
 // the emulation with status 64 + source (KNEECTL_FW_FAULT_*), and main's
 // return value is the exit status. Product builds have no semihosting call
@@ -19,6 +22,8 @@
 #if defined(KNEECTL_FW_SEMIHOSTING)
 #include "semihosting.hpp"
 #endif
+
+inline constexpr std::uint32_t kneectl_fw_fault_latch_magic = 0x544C5546u;  // "FULT"
 
 extern "C" {
 // Linker script symbols (mps2_an386.ld).
@@ -39,6 +44,8 @@ int kneectl_fw_main();
 [[noreturn]] void Reset_Handler();
 [[noreturn]] void kneectl_fw_start();
 [[noreturn]] void Default_Handler();
+// {magic, source} once a fault handler ran; in .noinit, so a reset keeps it.
+[[gnu::section(".noinit")]] volatile std::uint32_t kneectl_fw_fault_latch[2];
 // The tick (rt_tick.cpp) and the simulated plant's step (hal_mps2_sim.cpp);
 // an image without them gets Default_Handler, i.e. the fault path.
 void SysTick_Handler();
@@ -51,6 +58,9 @@ namespace {
 
 [[noreturn]] void fault(std::uint32_t source, std::uint32_t code, const char* name) noexcept {
   kneectl_hal_disable_outputs();  // first: nothing below may run before the outputs are off
+  // Latched across the watchdog's reset: the firmware then stays safe (rt_main.cpp).
+  kneectl_fw_fault_latch[0] = kneectl_fw_fault_latch_magic;
+  kneectl_fw_fault_latch[1] = source;
   kneectl_hal_report_fault(source, code);
 #if defined(KNEECTL_FW_SEMIHOSTING)
   kneectl_fw::semihosting::write("FAULT ");

@@ -60,7 +60,7 @@ set(KNEECTL_FW_CTRL_ELF ${KNEECTL_FW_BINARY_DIR}/fw_ctrl_only.elf)
 set(KNEECTL_FW_EXIT_ELF ${KNEECTL_FW_BINARY_DIR}/fw_exit_status.elf)
 set(KNEECTL_FW_CAPI_LIB ${KNEECTL_FW_BINARY_DIR}/libfw_kneectl_c.a)
 set(KNEECTL_FW_RT_ELFS)
-foreach(rt IN ITEMS fw_rt fw_rt_default fw_rt_cost fw_rt_hang fw_rt_stall fw_rt_fault fw_rt_product)
+foreach(rt IN ITEMS fw_rt fw_rt_default fw_rt_cost fw_rt_hang fw_rt_stall fw_rt_fault fw_rt_product fw_rt_product_hang)
   list(APPEND KNEECTL_FW_RT_ELFS ${KNEECTL_FW_BINARY_DIR}/${rt}.elf)
 endforeach()
 # Warnings are errors in the cross build exactly when they are in this one.
@@ -149,6 +149,12 @@ add_test(NAME firmware_rt_watchdog_safe_state
           -DOUTPUT=${fw_rt_out}/fw_rt_hang_output.txt -DEXPECT_STATUS=66 -DICOUNT_SHIFT=${fw_icount_shift}
           "-DEXPECT_TEXTS=hal_fault source 2 code 0 sample 500|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|hal_actuators level 0.000000|FAULT watchdog"
           -P ${fw_dir}/run_qemu.cmake)
+# The product image with a hung tick: watchdog NMI, reset on the second
+# expiry, then no tick runs again (fault latch).
+add_test(NAME firmware_rt_product_watchdog_reset_stays_safe
+  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product_hang.elf
+          -DLOG=${fw_rt_out}/fw_rt_product_hang_qemu.log -DICOUNT_SHIFT=${fw_icount_shift} -DSECONDS=4
+          -P ${fw_dir}/watchdog_reset.cmake)
 # A tick that runs 1.5 periods at tick 500: counted as an overrun; the next
 # tick runs late but runs (no release lost, no fault), within the watchdog.
 add_test(NAME firmware_rt_overrun_counted
@@ -186,7 +192,7 @@ add_test(NAME firmware_rt_product_no_semihosting
           -P ${fw_dir}/check_no_semihosting.cmake)
 add_test(NAME firmware_rt_product_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf
-          -DOBJECT=${KNEECTL_FW_CAPI_LIB} -DFLASH_BUDGET=40960 -DRAM_BUDGET=4096 -P ${fw_dir}/size_report.cmake)
+          -DOBJECT=${KNEECTL_FW_CAPI_LIB} -DFLASH_BUDGET=31744 -DRAM_BUDGET=3584 -P ${fw_dir}/size_report.cmake)
 add_test(NAME firmware_rt_no_heap_no_double
   COMMAND ${CMAKE_COMMAND} -DNM=${KNEECTL_ARM_NM}
           "-DELFS=${KNEECTL_FW_BINARY_DIR}/fw_rt_default.elf$<SEMICOLON>${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf"
@@ -234,6 +240,6 @@ add_test(NAME firmware_rt_refuses_missing_blob
 list(APPEND fw_rt_blob_tests firmware_rt_refuses_missing_blob)
 
 set_tests_properties(${fw_rt_blob_tests} firmware_rt_paper_qemu firmware_rt_matches_host firmware_rt_same_bits_as_main_loop
-  firmware_rt_watchdog_safe_state firmware_rt_overrun_counted firmware_rt_hardfault_safe_state firmware_rt_cost_qemu
+  firmware_rt_watchdog_safe_state firmware_rt_product_watchdog_reset_stays_safe firmware_rt_overrun_counted firmware_rt_hardfault_safe_state firmware_rt_cost_qemu
   firmware_rt_instructions_per_tick firmware_rt_product_no_semihosting firmware_rt_product_size
   firmware_rt_no_heap_no_double PROPERTIES LABELS firmware)
