@@ -186,13 +186,17 @@ add_test(NAME firmware_rt_instructions_per_tick
 set_tests_properties(firmware_rt_instructions_per_tick PROPERTIES
   FIXTURES_REQUIRED "firmware_rt_output;firmware_rt_cost_output")
 
-# The product image: no semihosting instruction, its flash and RAM.
+# The product image: no semihosting instruction, its flash and RAM. Budgets
+# from the measurement at issue 14 (flash 28,336 B, static RAM 2,892 B),
+# about +12 % and +24 %: a ratchet against unnoticed growth.
 add_test(NAME firmware_rt_product_no_semihosting
   COMMAND ${CMAKE_COMMAND} -DOBJDUMP=${KNEECTL_ARM_OBJDUMP} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf
           -P ${fw_dir}/check_no_semihosting.cmake)
 add_test(NAME firmware_rt_product_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf
-          -DOBJECT=${KNEECTL_FW_CAPI_LIB} -DFLASH_BUDGET=31744 -DRAM_BUDGET=3584 -P ${fw_dir}/size_report.cmake)
+          -DOBJECT=${KNEECTL_FW_CAPI_LIB} -DFLASH_BUDGET=31744 -DRAM_BUDGET=3584
+          "-DLABEL=product image (tick, HAL with the simulated knee, controller, parameter block)"
+          -P ${fw_dir}/size_report.cmake)
 add_test(NAME firmware_rt_no_heap_no_double
   COMMAND ${CMAKE_COMMAND} -DNM=${KNEECTL_ARM_NM}
           "-DELFS=${KNEECTL_FW_BINARY_DIR}/fw_rt_default.elf$<SEMICOLON>${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf"

@@ -6,7 +6,10 @@
 # 23 KiB: a ratchet against unnoticed growth, not the issue's target, which
 # is missed (see the issue notes; the C API's field-name table is the first
 # thing to shrink). RAM holds the 1 KiB C API storage.
-#   cmake -DSIZE=… -DELF=… -DOBJECT=… -DFLASH_BUDGET=… -DRAM_BUDGET=… -P size_report.cmake
+#   cmake -DSIZE=… -DELF=… -DOBJECT=… -DFLASH_BUDGET=… -DRAM_BUDGET=… [-DLABEL=…] -P size_report.cmake
+if(NOT DEFINED LABEL)
+  set(LABEL "controller-only firmware")
+endif()
 foreach(var SIZE ELF OBJECT FLASH_BUDGET RAM_BUDGET)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "size_report.cmake: -D${var}= is required")
@@ -42,7 +45,7 @@ foreach(line IN LISTS lines)
     set(stack ${bytes})
   endif()
 endforeach()
-message("controller-only firmware: flash ${flash} B (budget ${FLASH_BUDGET}), "
+message("${LABEL}: flash ${flash} B (budget ${FLASH_BUDGET}), "
         "static RAM ${ram} B (budget ${RAM_BUDGET}), stack reserve ${stack} B")
 if(flash EQUAL 0)
   message(FATAL_ERROR "no flash sections parsed")
