@@ -48,9 +48,14 @@ if(TARGET knee_rt)
     COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DKNEE_SIM=$<TARGET_FILE:knee_sim>
             -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml -DDURATION=0.5 -DREALTIME=ON
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt_realtime -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_check.cmake)
+  add_test(NAME knee_rt_realtime_not_permitted
+    COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DKNEE_SIM=$<TARGET_FILE:knee_sim>
+            -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml -DDURATION=0.5 -DREALTIME=DENIED
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt_denied -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_check.cmake)
   add_test(NAME knee_rt_bad_input
     COMMAND ${CMAKE_COMMAND} -DKNEE_RT=$<TARGET_FILE:knee_rt> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/knee_rt_bad -P ${CMAKE_CURRENT_SOURCE_DIR}/knee_rt_bad_input.cmake)
-  set_tests_properties(knee_rt_5s_matches_knee_sim knee_rt_realtime_request knee_rt_bad_input
+  set_tests_properties(knee_rt_5s_matches_knee_sim knee_rt_realtime_request knee_rt_realtime_not_permitted
+    knee_rt_bad_input
     PROPERTIES LABELS knee_rt TIMEOUT 60)
 endif()

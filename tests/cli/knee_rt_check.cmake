@@ -4,7 +4,12 @@
 # The figures are checked for presence and consistency only (min <= mean <=
 # max, p99 <= max, histogram sums to the tick count), never against a
 # threshold: they measure the machine, not the code.
-#   cmake -DKNEE_RT=… -DKNEE_SIM=… -DCONFIG=… -DDURATION=5 -DWORK_DIR=… [-DREALTIME=ON] -P knee_rt_check.cmake
+#   cmake -DKNEE_RT=… -DKNEE_SIM=… -DCONFIG=… -DDURATION=5 -DWORK_DIR=… [-DREALTIME=ON|DENIED] -P knee_rt_check.cmake
+# REALTIME=DENIED: --realtime where SCHED_FIFO is not permitted. Run as root
+# (and with setpriv), knee_rt runs as user nobody, which may not; then it must
+# say so and still complete. Otherwise the user running the test is
+# unprivileged already and the same is expected of it, unless it has
+# RLIMIT_RTPRIO, in which case the test only checks that it says what it got.
 foreach(var KNEE_RT KNEE_SIM CONFIG DURATION WORK_DIR)
   if(NOT DEFINED ${var})
     message(FATAL_ERROR "knee_rt_check.cmake: -D${var}= is required")
@@ -16,10 +21,24 @@ set(sim_csv "${WORK_DIR}/knee_sim.csv")
 set(json "${WORK_DIR}/knee_rt_stats.json")
 file(REMOVE "${rt_csv}" "${sim_csv}" "${json}")
 set(rt_flags "")
+set(prefix "")
+set(expect_denied FALSE)
 if(REALTIME)
   set(rt_flags --realtime)
 endif()
-execute_process(COMMAND "${KNEE_RT}" --config "${CONFIG}" --duration-s ${DURATION} --stats-json "${json}" ${rt_flags}
+if(REALTIME STREQUAL "DENIED")
+  execute_process(COMMAND id -u OUTPUT_VARIABLE uid OUTPUT_STRIP_TRAILING_WHITESPACE)
+  find_program(SETPRIV setpriv)
+  if(uid STREQUAL "0" AND SETPRIV)
+    set(prefix "${SETPRIV}" --reuid=65534 --regid=65534 --clear-groups)
+    file(CHMOD "${WORK_DIR}" DIRECTORY_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_WRITE
+         GROUP_EXECUTE WORLD_READ WORLD_WRITE WORLD_EXECUTE)
+    set(expect_denied TRUE)
+    message("running knee_rt as user nobody (uid 65534)")
+  endif()
+endif()
+execute_process(COMMAND ${prefix} "${KNEE_RT}" --config "${CONFIG}" --duration-s ${DURATION} --stats-json "${json}"
+                        ${rt_flags}
   OUTPUT_FILE "${rt_csv}" ERROR_VARIABLE rt_err RESULT_VARIABLE rt_rc)
 message("knee_rt exit ${rt_rc}:\n${rt_err}")
 if(NOT rt_rc EQUAL 0)
@@ -27,6 +46,9 @@ if(NOT rt_rc EQUAL 0)
 endif()
 if(REALTIME AND NOT rt_err MATCHES "--realtime: (SCHED_FIFO priority [0-9]+, memory locked|.*not permitted)")
   message(FATAL_ERROR "knee_rt --realtime did not say what it was granted")
+endif()
+if(expect_denied AND NOT rt_err MATCHES "--realtime: SCHED_FIFO priority [0-9]+ not permitted \\([^)]+\\); running under the default scheduler")
+  message(FATAL_ERROR "knee_rt as nobody: expected the SCHED_FIFO refusal to be reported")
 endif()
 execute_process(COMMAND "${KNEE_SIM}" --config "${CONFIG}" --set simulation.duration_s=${DURATION}
   OUTPUT_FILE "${sim_csv}" ERROR_VARIABLE sim_err RESULT_VARIABLE sim_rc)
