@@ -167,6 +167,7 @@ extern "C" void SysTick_Handler() {
   if ((kneectl_fw::mps2::reg(kneectl_fw::mps2::scb_icsr) & kneectl_fw::mps2::icsr_pendstset) != 0) ++s.overruns;
   s.controller.add(c1 - c0 - s.calibration, tick);
   s.ticks = tick + 1u;
-  if (g_run_ticks != 0 && s.ticks >= g_run_ticks) stop_ticking();
   s.isr.add(kneectl_hal_cycles() - entry - s.calibration, tick);
+  // Test builds: the end of a bounded run (not part of any tick's cost).
+  if (g_run_ticks != 0 && s.ticks >= g_run_ticks) stop_ticking();
 }

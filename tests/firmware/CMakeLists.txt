@@ -172,8 +172,9 @@ add_test(NAME firmware_rt_hardfault_safe_state
 # Instructions per tick (icount_report.cmake). Bounds from the measurement at
 # issue 14 (see docs/firmware.md): controller + supervisor worst tick 961
 # instructions, bound 1,200 (+25 %); supervisor alone 153, bound 200 (+30 %);
-# whole SysTick handler of fw_rt_default worst tick measured there, bound
-# 1,500. The issue's target, 5,000, is checked as well.
+# whole SysTick handler of fw_rt_default 1,082, bound 1,500 (+39 %, room for
+# a HAL that does more than this one). The issue's target, 5,000, is checked
+# as well.
 add_test(NAME firmware_rt_cost_qemu
   COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_cost.elf
           -DOUTPUT=${fw_rt_out}/fw_rt_cost_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
@@ -187,7 +188,7 @@ set_tests_properties(firmware_rt_instructions_per_tick PROPERTIES
   FIXTURES_REQUIRED "firmware_rt_output;firmware_rt_cost_output")
 
 # The product image: no semihosting instruction, its flash and RAM. Budgets
-# from the measurement at issue 14 (flash 28,336 B, static RAM 2,892 B),
+# from the measurement at issue 14 (flash 28,344 B, static RAM 2,892 B),
 # about +12 % and +24 %: a ratchet against unnoticed growth.
 add_test(NAME firmware_rt_product_no_semihosting
   COMMAND ${CMAKE_COMMAND} -DOBJDUMP=${KNEECTL_ARM_OBJDUMP} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf

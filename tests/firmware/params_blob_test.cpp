@@ -83,7 +83,7 @@ bool make_bad(const std::string& kind, Bytes& b) {
   } else if (kind == "struct_size") {
     // A writer whose kneectl_params was 4 bytes shorter: consistent in
     // itself (its payload, its CRCs), wrong for this firmware.
-    b.resize(b.size() - 4);
+    b.erase(b.end() - 4, b.end());
     put_u32(b, 12, static_cast<std::uint32_t>(sizeof(kneectl_params) - 4));
     b[KNEECTL_PARAMS_BLOB_HEADER_SIZE] = static_cast<unsigned char>(sizeof(kneectl_params) - 4);
     reseal(b);
