@@ -44,7 +44,10 @@ std::optional<std::string> to_c_params(const Scenario& scenario, kneectl_params&
 
   kneectl_params p;
   std::memset(&p, 0, sizeof p);  // padding included: byte-identical blobs
-  p.struct_size = sizeof(kneectl_params);
+  // Fields appended to kneectl_params later start at the C API's defaults;
+  // whoever adds one maps its config key here (and the blob's struct_size
+  // changes with it, so blobs of the old layout are refused).
+  kneectl_default_params(&p);
   p.rate_hz = f(c.rate_hz);
   p.reference.type = static_cast<std::uint32_t>(c.reference.type);
   p.reference.target_rad = f(c.reference.target_rad);
