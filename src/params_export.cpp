@@ -41,6 +41,14 @@ std::optional<std::string> to_c_params(const Scenario& scenario, kneectl_params&
   if (auto e = pid_options("fes_pid", c.fes_pid)) return e;
   if (c.handover.type != HandoverType::instant || c.handover.feedforward)
     return std::string("controller.handover / controller.feedforward: not in the parameter block (C API v1 hands over instantly)");
+  // kneectl_options carries these, the block does not: a firmware loading it
+  // would silently run the observer, or hysteresis with the default 0.98.
+  if (c.estimator.enabled)
+    return std::string("controller.fatigue_source: estimator is not in the parameter block (kneectl_params has the observer only)");
+  if (c.scheduler.type == SchedulerType::hysteresis &&
+      f(c.scheduler.recovery_threshold) != SchedulerConfig<float>{}.recovery_threshold)
+    return std::string("controller.scheduler.recovery_threshold: not in the parameter block, which runs hysteresis with ") +
+           "the C API's default 0.98";
 
   kneectl_params p;
   std::memset(&p, 0, sizeof p);  // padding included: byte-identical blobs

@@ -24,7 +24,17 @@ if(TARGET knee_sim)
   # Bad input: one error line, non-zero exit, no file.
   add_test(NAME params_blob_export_refuses_pid_options
     COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
-            -DOUT=${fw_blob_dir}/refused.bin -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
+            -DOUT=${fw_blob_dir}/refused.bin "-DSETS=controller.motor_pid.anti_windup=back_calculation"
+            -DKEY=controller.motor_pid.anti_windup -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
+  add_test(NAME params_blob_export_refuses_estimator
+    COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
+            -DOUT=${fw_blob_dir}/refused_estimator.bin "-DSETS=controller.fatigue_source=estimator"
+            -DKEY=controller.fatigue_source -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
+  add_test(NAME params_blob_export_refuses_recovery_threshold
+    COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
+            -DOUT=${fw_blob_dir}/refused_hysteresis.bin
+            "-DSETS=controller.scheduler.type=hysteresis|controller.scheduler.recovery_threshold=0.97"
+            -DKEY=controller.scheduler.recovery_threshold -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
   set(fw_bad_blob_kinds payload_crc format_version struct_size api_version)
   foreach(kind IN LISTS fw_bad_blob_kinds)
     add_test(NAME params_blob_make_${kind}
@@ -33,7 +43,8 @@ if(TARGET knee_sim)
                          FIXTURES_SETUP fw_bad_blob_${kind} LABELS params_blob)
   endforeach()
   set_tests_properties(params_blob_unit params_blob_export_paper params_blob_roundtrip_paper
-    params_blob_export_refuses_pid_options PROPERTIES LABELS params_blob)
+    params_blob_export_refuses_pid_options params_blob_export_refuses_estimator
+    params_blob_export_refuses_recovery_threshold PROPERTIES LABELS params_blob)
 endif()
 
 find_program(KNEECTL_ARM_GXX arm-none-eabi-g++)
