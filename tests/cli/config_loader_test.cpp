@@ -434,3 +434,58 @@ TEST(ConfigLoader, AKeyHoldingALineBreakStillGivesOneLine) {
 }
 
 }  // namespace
+
+// ---- issue 15: controller.model.*, controller.estimator.*, fatigue_source: estimator ----
+namespace {
+
+TEST(ConfigModel, EveryModelKeyDefaultsToItsPlantTwin) {
+  const kneectl::Scenario s = kneectl::load_scenario_text(paper_text(), "paper.yaml");
+  const auto& c = s.loop.controller;
+  EXPECT_EQ(c.model.shank.mass_kg, s.loop.plant.shank.mass_kg);
+  EXPECT_EQ(c.model.passive.d6, s.loop.plant.passive.d6);
+  EXPECT_EQ(c.model.muscle.c2, s.loop.plant.muscle.c2);
+  EXPECT_EQ(c.model.muscle.dynamics.recovery_tau_s, s.loop.plant.muscle.dynamics.recovery_tau_s);
+  EXPECT_EQ(c.stimulator.saturation_current_mA, s.plant_stimulator.saturation_current_mA);
+  EXPECT_EQ(c.observer.fatigue_tau_s, s.loop.plant.muscle.dynamics.fatigue_tau_s);
+  EXPECT_FALSE(c.estimator.enabled);
+  // Every plant.* key has its controller.model.* twin.
+  for (const std::string_view path : kneectl::config_key_paths()) {
+    if (path.substr(0, 6) != "plant.") continue;
+    const std::string twin = "controller.model." + std::string(path.substr(6));
+    EXPECT_NE(std::find(kneectl::config_key_paths().begin(), kneectl::config_key_paths().end(), twin),
+              kneectl::config_key_paths().end())
+        << twin;
+  }
+}
+
+TEST(ConfigModel, TheModelDiffersWhereTheScenarioSaysSoAndTheObserverFollowsIt) {
+  const kneectl::Scenario s = kneectl::load_scenario_text(
+      paper_text(), "paper.yaml",
+      {{"plant.muscle.fatigue_tau_s", "18"}, {"controller.model.muscle.c0", "90"}, {"controller.fatigue_source", "estimator"}});
+  const auto& c = s.loop.controller;
+  EXPECT_EQ(s.loop.plant.muscle.dynamics.fatigue_tau_s, 18.0);
+  EXPECT_EQ(c.model.muscle.dynamics.fatigue_tau_s, 18.0);  // the default follows the plant key as given
+  EXPECT_EQ(c.observer.fatigue_tau_s, 18.0);               // ... and the observer the model
+  EXPECT_EQ(c.model.muscle.c0, 90.0);
+  EXPECT_EQ(s.loop.plant.muscle.c0, 95.95);
+  EXPECT_EQ(s.loop.fatigue_source, kneectl::FatigueSource::estimator);
+  EXPECT_TRUE(c.estimator.enabled);
+  const kneectl::Scenario t = kneectl::load_scenario_text(
+      paper_text(), "paper.yaml", {{"plant.muscle.fatigue_tau_s", "18"}, {"controller.model.muscle.fatigue_tau_s", "29.17"}});
+  EXPECT_EQ(t.loop.controller.observer.fatigue_tau_s, 29.17);
+}
+
+TEST(ConfigModel, BadModelAndEstimatorValuesAreOneLineNamingTheKey) {
+  EXPECT_EQ(problem_of(paper_text(), {{"controller.model.shank.inertia_kgm2", "0"}}),
+            "t.yaml: --set controller.model.shank.inertia_kgm2: expected a finite number > 0, got \"0\"");
+  EXPECT_EQ(problem_of(paper_text(), {{"controller.estimator.angle_noise_deg", "-0.1"}}),
+            "t.yaml: --set controller.estimator.angle_noise_deg: expected a finite number > 0, got \"-0.1\"");
+  EXPECT_NE(problem_of(paper_text(), {{"controller.model.stimulator.saturation_current_mA", "10"}})
+                .find("controller.model.stimulator.saturation_current_mA: expected a finite number > threshold_current_mA"),
+            std::string::npos);
+  EXPECT_NE(problem_of(paper_text(), {{"controller.fatigue_source", "kalman"}}).find("one of observer, plant, estimator"),
+            std::string::npos);
+  EXPECT_EQ(problem_of(paper_text(), {{"controller.fatigue_source", "estimator"}}), "");
+}
+
+}  // namespace
