@@ -199,9 +199,8 @@ typedef struct kneectl_command {
 } kneectl_command;
 
 /* Storage for one controller, sized and aligned for the C++ object it holds
- * (checked at compile time in kneectl_c.cpp, which also keeps headroom for
- * the controller to grow, e.g. a fatigue estimator, without changing this
- * size). Treat as opaque. */
+ * (checked at compile time in kneectl_c.cpp). The fatigue estimator used the
+ * headroom that was kept for it: 984 of the 1024 B on x86-64. Treat as opaque. */
 #define KNEECTL_CONTROLLER_STORAGE_BYTES 1024
 typedef struct kneectl_controller {
   union {

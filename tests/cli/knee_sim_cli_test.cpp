@@ -790,3 +790,27 @@ TEST(KneeSimCli, CvodeAgreesWithRk4) {
 #endif
 
 }  // namespace
+
+// Issue 15: config/tired_patient.yaml runs the fatigue estimator; its
+// fatigue_std is a finite number on every row, and a bad estimator or model
+// key is one line and exit code 3 with an empty stdout.
+namespace {
+TEST(KneeSimEstimator, TiredPatientRunsWithAFiniteFatigueStd) {
+  const ProcessResult r = knee_sim({"--config", std::string(KNEECTL_SOURCE_DIR) + "/config/tired_patient.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Csv csv = parse_csv(r.out);
+  ASSERT_EQ(csv.rows.size(), 10001u);
+  const std::size_t c = column(csv, "fatigue_std");
+  for (const auto& row : csv.rows) ASSERT_TRUE(std::isfinite(row[c]) && row[c] >= 0.0);
+}
+
+TEST(KneeSimEstimator, BadEstimatorAndModelKeysAreOneLineAndExit3) {
+  for (const std::string set : {"controller.estimator.fatigue_noise_per_sqrt_s=-1", "controller.model.muscle.mu_min=1",
+                                "controller.fatigue_source=kalman", "controller.model.shank.mass=4"}) {
+    const ProcessResult r = knee_sim({"--config", kPaper, "--set", set});
+    EXPECT_EQ(r.exit_code, 3) << set << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << set;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << set << ": " << r.err;
+  }
+}
+}  // namespace
