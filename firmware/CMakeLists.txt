@@ -49,7 +49,7 @@ target_include_directories(fw_core INTERFACE ${KNEECTL_ROOT}/include ${CMAKE_CUR
 target_include_directories(fw_core SYSTEM INTERFACE ${KNEECTL_EIGEN_INCLUDE_DIR})
 target_compile_definitions(fw_core INTERFACE EIGEN_NO_DEBUG EIGEN_DONT_VECTORIZE EIGEN_NO_MALLOC)
 # The fatigue estimator (issue 15) is left out of this build: with it the
-# controller-only image is 34,072 B of flash and 2,112 B of static RAM
+# controller-only image is 33,768 B of flash and 2,112 B of static RAM
 # (expf brings newlib's errno and its 1 KB impure_data) against the budgets
 # of tests/firmware (23,552 B, 1,536 B), and HybridController<float> is 984 B
 # against 768 B. -DKNEECTL_FW_ESTIMATOR=ON builds it in to measure it.

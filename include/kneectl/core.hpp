@@ -3,6 +3,7 @@
 
 #include "kneectl/closed_loop.hpp"
 #include "kneectl/controller.hpp"
+#include "kneectl/fatigue_estimator.hpp"
 #include "kneectl/fatigue_observer.hpp"
 #include "kneectl/muscle_dynamics.hpp"
 #include "kneectl/parameters.hpp"

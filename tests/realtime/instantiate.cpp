@@ -11,6 +11,8 @@ template class kneectl::PdtScheduler<float>;
 template class kneectl::PdtScheduler<double>;
 template class kneectl::FatigueObserver<float>;
 template class kneectl::FatigueObserver<double>;
+template class kneectl::FatigueEstimator<float>;
+template class kneectl::FatigueEstimator<double>;
 template class kneectl::HybridController<float>;
 template class kneectl::HybridController<double>;
 template class kneectl::ClosedLoop<float>;
