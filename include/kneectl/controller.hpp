@@ -74,7 +74,8 @@ struct ControllerConfig {
     if (ParamError e = safety.validate(); !e.ok()) return e;
     if (ParamError e = handover.validate(); !e.ok()) return e;
     if (estimator.enabled) {
-      if (!kHasFatigueEstimator) return {"fatigue_source", "observer or plant: this build has no estimator (KNEECTL_FATIGUE_ESTIMATOR=0)"};
+      if (!kHasFatigueEstimator)
+        return {"fatigue_source", "observer or plant: this build has no estimator (KNEECTL_FATIGUE_ESTIMATOR=0)"};
       // The estimator integrates the whole model, so here it must be sound.
       if (ParamError e = estimator.validate(); !e.ok()) return e;
       if (ParamError e = model.shank.validate(); !e.ok()) return e;
@@ -248,7 +249,8 @@ class HybridController {
     if (config_.estimator.enabled) {
       // The plant had the held commands over the missed periods (one
       // prediction over the whole span, bounded like the observer's).
-      if (catch_up > 0) estimator_.predict(state_.estimator, state_.safety.applied_torque_Nm, state_.applied_u_fes, catch_up);
+      if (catch_up > 0)
+        estimator_.predict(state_.estimator, state_.safety.applied_torque_Nm, state_.applied_u_fes, catch_up);
     } else {
       for (std::uint32_t i = 0; i < catch_up; ++i) advance_observer(state_.applied_u_fes);
     }
@@ -259,18 +261,6 @@ class HybridController {
     const bool blend = config_.handover.type == HandoverType::blend;
     Command<Scalar> cmd{};
     cmd.tick = state_.tick;
-    if (config_.estimator.enabled) {
-      // μ̂ at t_k with θ_k taken in; any non-finite number in the estimate
-      // or its covariance shows as a NaN μ̂, which the supervisor latches.
-      estimator_.correct(state_.estimator, sample.theta_rad);
-      const bool finite = state_.estimator.finite();
-      cmd.fatigue_estimate = finite ? state_.estimator.fatigue() : std::numeric_limits<Scalar>::quiet_NaN();
-      cmd.fatigue_std = finite ? state_.estimator.fatigue_std() : std::numeric_limits<Scalar>::quiet_NaN();
-    } else {
-      cmd.fatigue_estimate = state_.observer.fatigue();
-      cmd.fatigue_std = std::numeric_limits<Scalar>::quiet_NaN();
-    }
-    if (!external_fatigue) fatigue_for_scheduler = cmd.fatigue_estimate;
 
     // 1. reference and error; the supervisor looks at the sample first
     const Scalar theta_rad = sample.theta_rad;
@@ -280,6 +270,20 @@ class HybridController {
     const bool measurement_ok = std::isfinite(theta_rad);
     if (!measurement_ok) cmd.status |= status::measurement_not_finite;
     cmd.status |= supervisor.check_sample(state_.safety, sample, state_.tick);
+    if (config_.estimator.enabled) {
+      // μ̂ at t_k with θ_k taken in, unless a fault is latched (a sample the
+      // supervisor faults, a spike or a stale counter, must not reach the
+      // filter; while faulted it only predicts). Any non-finite number in the estimate or its
+      // covariance shows as a NaN μ̂, which the supervisor latches.
+      if (!state_.safety.faulted()) estimator_.correct(state_.estimator, theta_rad);
+      const bool finite = state_.estimator.finite();
+      cmd.fatigue_estimate = finite ? state_.estimator.fatigue() : std::numeric_limits<Scalar>::quiet_NaN();
+      cmd.fatigue_std = finite ? state_.estimator.fatigue_std() : std::numeric_limits<Scalar>::quiet_NaN();
+    } else {
+      cmd.fatigue_estimate = state_.observer.fatigue();
+      cmd.fatigue_std = std::numeric_limits<Scalar>::quiet_NaN();
+    }
+    if (!external_fatigue) fatigue_for_scheduler = cmd.fatigue_estimate;
     supervisor.check_estimate(state_.safety, cmd.fatigue_estimate, state_.tick);
 
     // 2. shared derivative; a bad sample is skipped so it cannot poison the next one.

@@ -126,6 +126,18 @@ TEST(FatigueEstimator, MissedTicksArePredictedWithTheHeldCommands) {
   EXPECT_TRUE(std::isfinite(cb.fatigue_std));
 }
 
+TEST(FatigueEstimator, ASampleTheSupervisorFaultsDoesNotReachTheFilter) {
+  kneectl::ControllerConfig<double> cfg{};
+  cfg.estimator.enabled = true;
+  kneectl::HybridController<double> ctrl(cfg);
+  for (int k = 0; k < 300; ++k) ASSERT_EQ(ctrl.tick(0.002 * k).fault, kneectl::FaultCause::none);
+  const double theta_before = ctrl.state().estimator.z[kneectl::estimator_index::theta];
+  const auto cmd = ctrl.tick(0.6 + 0.5);  // 29 deg off in one tick: a spike
+  EXPECT_EQ(cmd.fault, kneectl::FaultCause::measurement_jump);
+  // Only the prediction moved θ̂ (by ω̂ dt, well under a degree), not the spike.
+  EXPECT_NEAR(ctrl.state().estimator.z[kneectl::estimator_index::theta], theta_before, 0.01);
+}
+
 TEST(FatigueEstimator, ObserverReportsNoUncertainty) {
   kneectl::HybridController<double> ctrl(kneectl::ControllerConfig<double>{});
   EXPECT_TRUE(std::isnan(ctrl.tick(0.0).fatigue_std));
