@@ -311,6 +311,8 @@ constexpr Renamed renamed[] = {
     {"", "max_current_mA", "safety.max_current_mA"},
     // hysteresis: kneectl_init() uses the default 0.98 (kneectl_default_options()).
     {"scheduler", "recovery_threshold", "options.recovery_threshold"},
+    // A build without the estimator (KNEECTL_FATIGUE_ESTIMATOR=0, the firmware's).
+    {"", "fatigue_source", "options.fatigue_source"},
 };
 
 // path == section "." core, or == core for section "".
