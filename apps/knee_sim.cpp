@@ -46,13 +46,15 @@ using kneectl::cli::shortest;
 void error_line(const std::string& message) { kneectl::cli::error_line("knee_sim", message); }
 
 // One simulation with any stepper: CSV rows and metrics from the same values.
+// --decimate N: the CSV keeps ticks 0, N, 2N, ... and the last; the metrics see every tick.
 template <typename Stepper>
 kneectl::RunResult run_with(const kneectl::Scenario& scenario, Stepper& stepper, kneectl::CsvWriter& csv,
-                            kneectl::RunMetrics& metrics) {
+                            kneectl::RunMetrics& metrics, std::uint64_t decimate) {
   kneectl::ClosedLoop<double> loop(scenario.loop);
-  const auto sink = [&csv, &metrics](const kneectl::TickRecord<double>& record) {
+  const std::uint64_t last = scenario.loop.duration_ticks;
+  const auto sink = [&csv, &metrics, decimate, last](const kneectl::TickRecord<double>& record) {
     const kneectl::CsvRow row = kneectl::make_csv_row(record);
-    csv.write_row(row);
+    if (record.tick % decimate == 0 || record.tick == last) csv.write_row(row);
     metrics.add(row, record.tick, (record.command.status & kneectl::status::mode_changed) != 0);
   };
   // Without a faults: block the sensor and actuators are perfect (the paper run).
@@ -113,6 +115,7 @@ int main(int argc, char** argv) {
   std::string integrator;
   std::string summary_json_path;
   bool print_reference = false;
+  std::uint64_t decimate = 1;
   app.add_option("--config", config_path, "scenario YAML file (see config/paper.yaml, docs/config.md)");
   app.add_flag("--print-config-reference", print_reference,
                "print the config key reference (docs/config.md) as Markdown and exit");
@@ -121,6 +124,8 @@ int main(int argc, char** argv) {
   app.add_option("--integrator", integrator, "override simulation.integrator")
       ->check(CLI::IsMember({"rk4", "cvode"}));
   app.add_option("--summary-json", summary_json_path, "also write the summary as JSON to this file");
+  app.add_option("--decimate", decimate, "write every N-th tick's row (and the last); the summary still uses every tick")
+      ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1'000'000'000}));
   app.set_version_flag("--version", std::string("knee_sim ") + KNEECTL_VERSION);
   try {
     app.parse(argc, argv);
@@ -202,11 +207,11 @@ int main(int argc, char** argv) {
     csv.write_header();
     if (scenario.integrator == kneectl::Integrator::rk4) {
       kneectl::Rk4Stepper<double> rk4{scenario.loop.substeps};
-      result = run_with(scenario, rk4, csv, metrics);
+      result = run_with(scenario, rk4, csv, metrics, decimate);
     }
 #if defined(KNEECTL_HAVE_CVODE)
     if (scenario.integrator == kneectl::Integrator::cvode) {
-      result = run_with(scenario, *cvode, csv, metrics);
+      result = run_with(scenario, *cvode, csv, metrics, decimate);
       if (result.status == kneectl::RunStatus::integrator_failed) integrator_failure = cvode->error_message();
     }
 #endif

@@ -56,7 +56,7 @@ install(FILES ${PROJECT_BINARY_DIR}/kneectl.pc DESTINATION ${CMAKE_INSTALL_LIBDI
 if(TARGET knee_sim)
   install(TARGETS knee_sim RUNTIME COMPONENT runtime)
   install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/kneectl/config COMPONENT runtime
-    FILES_MATCHING PATTERN "*.yaml")
+    FILES_MATCHING PATTERN "*.yaml" PATTERN "*.csv")
 endif()
 if(TARGET knee_sweep)
   install(TARGETS knee_sweep RUNTIME COMPONENT runtime)

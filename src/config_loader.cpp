@@ -42,7 +42,8 @@ constexpr Option kIntegrators[] = {{"rk4", Integrator::rk4}, {"cvode", Integrato
 constexpr Option kTransfers[] = {{"hold", TransferPolicy::hold}, {"reset", TransferPolicy::reset}};
 constexpr Option kFatigueSources[] = {{"observer", FatigueSource::observer}, {"plant", FatigueSource::plant}};
 constexpr Option kReferenceTypes[] = {
-    {"ramp_hold", ReferenceType::ramp_hold}, {"ramp", ReferenceType::ramp}, {"sine", ReferenceType::sine}};
+    {"ramp_hold", ReferenceType::ramp_hold}, {"ramp", ReferenceType::ramp}, {"sine", ReferenceType::sine},
+    {"table", ReferenceType::table}};
 constexpr Option kAntiWindups[] = {{"none", AntiWindup::none},
                                    {"conditional_integration", AntiWindup::conditional_integration},
                                    {"back_calculation", AntiWindup::back_calculation}};
@@ -59,12 +60,14 @@ bool ramp_hold_or_ramp(const Scenario& s) {
 bool ramp_hold(const Scenario& s) { return s.loop.controller.reference.type == ReferenceType::ramp_hold; }
 bool ramp(const Scenario& s) { return s.loop.controller.reference.type == ReferenceType::ramp; }
 bool sine(const Scenario& s) { return s.loop.controller.reference.type == ReferenceType::sine; }
+bool table(const Scenario& s) { return s.loop.controller.reference.type == ReferenceType::table; }
 bool pdt(const Scenario& s) { return s.loop.controller.scheduler.type == SchedulerType::pdt; }
 
 constexpr std::string_view kRampHoldOrRamp = "controller.reference.type is ramp_hold or ramp";
 constexpr std::string_view kRampHold = "controller.reference.type is ramp_hold";
 constexpr std::string_view kRamp = "controller.reference.type is ramp";
 constexpr std::string_view kSine = "controller.reference.type is sine";
+constexpr std::string_view kTable = "controller.reference.type is table";
 constexpr std::string_view kPdt = "controller.scheduler.type is pdt";
 
 // clang-format off
@@ -112,6 +115,7 @@ const Key kSchema[] = {
   angle ("controller.reference.offset_deg",           KNEECTL_FIELD(loop.controller.reference.offset_rad), "deg",         required_if(sine, kSine, 0),                    any(),                     "sine: mean angle"),
   angle ("controller.reference.amplitude_deg",        KNEECTL_FIELD(loop.controller.reference.amplitude_rad), "deg",      required_if(sine, kSine, 0),                    any(),                     "sine: amplitude"),
   number("controller.reference.frequency_hz",         KNEECTL_FIELD(loop.controller.reference.frequency_hz), "Hz",        required_if(sine, kSine, 0),                    ge(0),                     "sine: frequency"),
+  text  ("controller.reference.table_file",           KNEECTL_FIELD(reference_table_file),                                required_if(table, kTable, 0),                                             "table: CSV of t_s,angle_deg points (path relative to the file; times whole ticks, increasing; at most 1024), linear in between"),
   number("controller.motor_pid.kp",                   KNEECTL_FIELD(loop.controller.motor_pid.gains.kp),   "N m/rad",     required(),                                     any(),                     "motor PID proportional gain"),
   number("controller.motor_pid.ki",                   KNEECTL_FIELD(loop.controller.motor_pid.gains.ki),   "N m/(rad s)", required(),                                     any(),                     "motor PID integral gain"),
   number("controller.motor_pid.kd",                   KNEECTL_FIELD(loop.controller.motor_pid.gains.kd),   "N m s/rad",   required(),                                     any(),                     "motor PID derivative gain"),
@@ -396,6 +400,7 @@ std::string describe(NodeKind kind, const std::string& text) {
 }
 
 class Loader;
+std::string read_file(const std::string& path, const LoaderLimits& limits);
 
 // ---- the walk ---------------------------------------------------------------------------
 // yaml-cpp 0.7 (Debian 12) can loop forever on a stream it does not accept.
@@ -691,8 +696,76 @@ class Loader {
         break;
       case Type::boolean: out.flag = to_flag(path, *v); break;
       case Type::choice: out.choice = to_choice(k, *v); break;
+      case Type::text:
+        if (v->null || v->text.empty() || !(v->plain || v->tag == "!")) fail_at(path, *v, "expected a file name, got " + (v->null ? std::string("no value") : in_quotes(v->text)));
+        out.text = v->text;
+        break;
     }
     return out;
+  }
+
+  // controller.reference.table_file: `t_s,angle_deg` lines (a header line
+  // of those names, blank lines and # comments allowed), relative to the file
+  // that names it (to the working directory from --set). Read whenever the
+  // key is given, so a wrong name is an error under any reference type.
+  void read_table(Scenario& s) const {
+    namespace fs = std::filesystem;
+    const std::string key = "controller.reference.table_file";
+    const RawValue& v = *find(key);
+    const std::string& from = v.file.empty() ? source_ : v.file;
+    const fs::path rel(s.reference_table_file);
+    const std::string file = v.from_override || rel.is_absolute() ? rel.string()
+                                                                  : (fs::path(from).parent_path() / rel).lexically_normal().string();
+    std::string text;
+    try {
+      text = read_file(file, limits_);
+    } catch (const ConfigError& e) {
+      fail_at(key, v, file + ": " + e.problem());
+    }
+    auto table = std::make_shared<ReferenceTable<double>>();
+    constexpr double kMaxSegmentTicks = 16777216.0;  // 2^24: a segment's tick count stays exact in float
+    std::size_t line = 0;
+    double last_ticks = -1.0;
+    for (std::size_t at = 0; at < text.size();) {
+      const std::size_t end = std::min(text.find('\n', at), text.size());
+      std::string_view row = std::string_view(text).substr(at, end - at);
+      at = end + 1;
+      ++line;
+      if (!row.empty() && row.back() == '\r') row.remove_suffix(1);
+      while (!row.empty() && (row.front() == ' ' || row.front() == '\t')) row.remove_prefix(1);
+      if (row.empty() || row.front() == '#') continue;
+      const auto bad = [&](const std::string& problem) {
+        fail_at(key, v, file + ":" + std::to_string(line) + ": " + problem);
+      };
+      if (table->count == 0 && last_ticks < 0 && row == "t_s,angle_deg") continue;
+      const std::size_t comma = row.find(',');
+      double t = 0, deg = 0;
+      const auto number = [](std::string_view x, double& out) {
+        while (!x.empty() && x.back() == ' ') x.remove_suffix(1);
+        while (!x.empty() && x.front() == ' ') x.remove_prefix(1);
+        const auto [ptr, ec] = std::from_chars(x.data(), x.data() + x.size(), out);
+        return !x.empty() && ec == std::errc{} && ptr == x.data() + x.size() && std::isfinite(out);
+      };
+      if (comma == std::string_view::npos || !number(row.substr(0, comma), t) || !number(row.substr(comma + 1), deg))
+        bad("expected t_s,angle_deg (two finite numbers), got " + in_quotes(row));
+      if (table->count == ReferenceTable<double>::kCapacity)
+        bad("more than " + std::to_string(ReferenceTable<double>::kCapacity) + " points");
+      const double x = t * s.rate_hz;
+      const double n = std::round(x);
+      if (!(t >= 0) || n > kMaxTicks) bad("expected a time >= 0 s and at most 2^53 ticks, got " + in_quotes(row));
+      if (std::abs(x - n) > kWholeTickTolerance * std::max(1.0, n))
+        bad("expected a time that is a whole number of ticks at simulation.rate_hz, got " + in_quotes(row));
+      if (!(n > last_ticks)) bad("expected times increasing from row to row, got " + in_quotes(row));
+      if (last_ticks >= 0 && n - last_ticks > kMaxSegmentTicks)
+        bad("expected at most 2^24 ticks between two points, got " + in_quotes(row));
+      table->tick[table->count] = static_cast<std::uint64_t>(n);
+      table->angle_rad[table->count] = deg * kRadPerDeg;
+      ++table->count;
+      last_ticks = n;
+    }
+    if (table->count == 0) fail_at(key, v, file + ": no points; expected t_s,angle_deg lines");
+    s.reference_table = table;
+    s.loop.controller.reference.table = s.reference_table.get();
   }
 
   // A core validate() result, its field named relative to `section`.
@@ -951,6 +1024,8 @@ Scenario Loader::build() {
   f.disturbance_from_tick = ticks("faults.disturbance.from_s", s.fault_s.disturbance_from_s, s.rate_hz);
   f.clear_fault_tick = fault_tick("faults.clear_fault_at_s", s.fault_s.clear_fault_at_s);
 
+  if (!s.reference_table_file.empty()) read_table(s);
+
   // Rules of the core's aggregates, each named by its key path.
   const PlantParams<double>& plant = s.loop.plant;
   check(plant.shank.validate(), "plant.shank");
@@ -1067,6 +1142,7 @@ std::string default_text(const Key& k) {
   const Presence& p = k.presence;
   const auto value = [&k](double v) -> std::string {
     if (k.type == Type::boolean) return v != 0.0 ? "true" : "false";
+    if (k.type == Type::text) return std::string("not set");
     return number_text(v);
   };
   switch (p.kind) {
@@ -1085,6 +1161,7 @@ std::string type_text(const Key& k) {
     case Type::angle: return "number, " + std::string(k.unit) + " (radians inside)";
     case Type::count: return "integer";
     case Type::boolean: return "true or false";
+    case Type::text: return "text (a file name)";
     case Type::choice: {
       std::string out = "one of";
       for (std::size_t i = 0; i < k.options.size(); ++i) out += (i == 0 ? " `" : ", `") + std::string(k.options[i].name) + "`";
@@ -1095,7 +1172,7 @@ std::string type_text(const Key& k) {
 }
 
 std::string range_text(const Key& k) {
-  if (k.type == Type::boolean || k.type == Type::choice) return "-";
+  if (k.type == Type::boolean || k.type == Type::choice || k.type == Type::text) return "-";
   const std::string r = k.range.text();
   return r.empty() ? "any finite" : r;
 }

@@ -85,6 +85,7 @@ enum class Type : std::uint8_t {
   count,    // a whole number >= 0
   boolean,  // true | false
   choice,   // one of a list of names
+  text,     // a string as written (a file name); "" when absent
 };
 
 // Allowed values, in the key's unit (degrees for angles). Unbounded by default.
@@ -152,6 +153,7 @@ struct Value {
   std::uint64_t count = 0;
   bool flag = false;
   int choice = 0;  // Option::value
+  std::string text;  // text
 };
 
 struct Key {
@@ -191,6 +193,8 @@ void assign(T& field, const Value& v) {
     }
   } else if constexpr (std::is_same_v<T, bool>) {
     field = v.flag;
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    field = v.text;
   } else if constexpr (std::is_enum_v<T>) {
     field = static_cast<T>(v.choice);
   } else if constexpr (std::is_integral_v<T>) {
@@ -237,6 +241,12 @@ template <typename F>
 constexpr Key choice(std::string_view path, F, std::span<const Option> options, Presence p, std::string_view what) {
   static_assert(std::is_enum_v<detail::field_t<F>>, "a choice key needs an enum field");
   return {path, Type::choice, {}, p, {}, options, &detail::store<F>, what};
+}
+
+template <typename F>
+constexpr Key text(std::string_view path, F, Presence p, std::string_view what) {
+  static_assert(std::is_same_v<detail::field_t<F>, std::string>, "a text key needs a std::string field");
+  return {path, Type::text, {}, p, {}, {}, &detail::store<F>, what};
 }
 
 // A key (or section) renamed: the old path still works and warns.

@@ -26,6 +26,7 @@ const char* to_string(ReferenceType type) noexcept {
     case ReferenceType::ramp_hold: return "ramp_hold";
     case ReferenceType::ramp: return "ramp";
     case ReferenceType::sine: return "sine";
+    case ReferenceType::table: return "table";
   }
   return "?";
 }
@@ -56,6 +57,7 @@ double Scenario::reference_settled_s() const noexcept {
       if (r.slope_rad_s != 0.0 && r.target_rad / r.slope_rad_s >= 0.0) return r.target_rad / r.slope_rad_s;
       return r.slope_rad_s == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
     case ReferenceType::sine:
+    case ReferenceType::table:
       return 0.0;
   }
   return 0.0;

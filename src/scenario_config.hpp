@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,6 +62,11 @@ struct Scenario {
   } fault_s{};
   FaultConfig faults{};
   [[nodiscard]] bool has_faults() const noexcept;
+  // controller.reference.table_file as given, and the points read from it
+  // (loop.controller.reference.table points here; shared, so copies of the
+  // Scenario keep a valid table).
+  std::string reference_table_file;
+  std::shared_ptr<const ReferenceTable<double>> reference_table;
   // One line each, e.g. `paper.yaml:53: controller.robot_pid: deprecated alias
   // of controller.motor_pid`; knee_sim prints them on stderr.
   std::vector<std::string> warnings;

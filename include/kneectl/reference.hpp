@@ -3,8 +3,11 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 
 #include "kneectl/parameters.hpp"
@@ -15,6 +18,45 @@ enum class ReferenceType : std::uint8_t {
   ramp_hold,  // 0 → target linearly over ramp_s, then held (the paper's)
   ramp,       // slope · t, capped at target (the paper's r = 6t)
   sine,       // offset + amplitude · sin(2π f t)
+  table,      // time–angle points, linear in between, held before the first and after the last
+};
+
+// The points of a `table` reference: tick k_i (at the controller's rate) and
+// angle, k_i strictly increasing. Fixed capacity, no heap; the caller owns it
+// (a static in firmware, the Scenario in simulation) and the ReferenceConfig
+// points at it, so the controller's own size does not grow with the table.
+// Times are ticks so that a tick's place in the table is found by integer
+// comparisons, exact over any session length (CONTRIBUTING.md §5).
+template <typename Scalar>
+struct ReferenceTable {
+  static constexpr std::size_t kCapacity = 1024;
+  std::array<std::uint64_t, kCapacity> tick{};
+  std::array<Scalar, kCapacity> angle_rad{};
+  std::size_t count = 0;
+
+  [[nodiscard]] constexpr ParamError validate() const noexcept {
+    if (count == 0 || count > kCapacity) return {"table_file", "between 1 and 1024 points"};
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!detail::finite(angle_rad[i])) return {"table_file", "finite angles"};
+      if (i > 0 && !(tick[i] > tick[i - 1])) return {"table_file", "strictly increasing times"};
+    }
+    return {};
+  }
+
+  // Linear interpolation at tick k; bounded: a binary search over at most kCapacity points.
+  [[nodiscard]] constexpr Scalar at(std::uint64_t k) const noexcept {
+    if (k <= tick[0]) return angle_rad[0];
+    if (k >= tick[count - 1]) return angle_rad[count - 1];
+    std::size_t lo = 0, hi = count - 1;  // tick[lo] < k < tick[hi]
+    while (hi - lo > 1) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      (tick[mid] <= k ? lo : hi) = mid;
+    }
+    // Both differences are tick counts within one segment, exact in Scalar
+    // for segments shorter than 2^24 ticks (46 h at 100 Hz; the loader checks).
+    const Scalar f = static_cast<Scalar>(k - tick[lo]) / static_cast<Scalar>(tick[hi] - tick[lo]);
+    return angle_rad[lo] + (angle_rad[hi] - angle_rad[lo]) * f;
+  }
 };
 
 template <typename Scalar>
@@ -26,6 +68,7 @@ struct ReferenceConfig {
   Scalar offset_rad = Scalar(0);                                // sine
   Scalar amplitude_rad = Scalar(0);                             // sine
   Scalar frequency_hz = Scalar(0);                              // sine
+  const ReferenceTable<Scalar>* table = nullptr;                // table: not owned, outlives the controller
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     switch (type) {
@@ -43,6 +86,11 @@ struct ReferenceConfig {
         if (!(detail::finite(frequency_hz) && frequency_hz >= Scalar(0)))
           return {"frequency_hz", "a finite number >= 0"};
         break;
+      case ReferenceType::table:
+        if (table == nullptr) return {"table_file", "a table of points"};
+        return table->validate();
+      default:
+        return {"type", "one of ramp_hold, ramp, sine, table"};
     }
     return {};
   }
@@ -61,8 +109,33 @@ template <typename Scalar>
     case ReferenceType::sine:
       return r.offset_rad +
              r.amplitude_rad * std::sin(Scalar(2) * std::numbers::pi_v<Scalar> * r.frequency_hz * t_s);
+    case ReferenceType::table: break;  // by tick: reference_at_tick
   }
   return Scalar(0);
+}
+
+// The reference at tick k, t_k = k / rate (spec §1), with time taken from the
+// integer tick so that long sessions stay exact:
+// - table: the tick's segment by integer comparison (ReferenceTable::at).
+// - double: t = double(k) / rate, one correctly rounded division of exact
+//   operands (k < 2^53), the form the answer files were made with.
+// - float: float(k) drops whole ticks above 2^24 (46.6 h at 100 Hz) and t in
+//   float is coarse to ~1 ms after 3 h. Ramps are held by then and compare
+//   monotonically, so they keep t = float(k) / rate (the same bits as before
+//   for every tick below 2^24); a sine whose period is a whole number P of
+//   ticks takes its phase from k mod P, exact for any k.
+template <typename Scalar>
+[[nodiscard]] inline Scalar reference_at_tick(const ReferenceConfig<Scalar>& r, std::uint64_t k, Scalar rate_hz) noexcept {
+  if (r.type == ReferenceType::table) return r.table->at(k);
+  if constexpr (std::numeric_limits<Scalar>::digits < std::numeric_limits<double>::digits) {
+    if (r.type == ReferenceType::sine && r.frequency_hz > Scalar(0)) {
+      const Scalar period_ticks = rate_hz / r.frequency_hz;
+      const Scalar whole = std::round(period_ticks);
+      if (whole >= Scalar(1) && whole < Scalar(16777216) && std::abs(period_ticks - whole) <= Scalar(1e-4) * whole)
+        k %= static_cast<std::uint64_t>(whole);
+    }
+  }
+  return reference_rad(r, static_cast<Scalar>(k) / rate_hz);
 }
 
 }  // namespace kneectl

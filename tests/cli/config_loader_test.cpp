@@ -539,4 +539,55 @@ TEST(ConfigExtends, ErrorsAreOneLineNamingTheChain) {
   EXPECT_EQ(load_error(d / "chain3.yaml"), "(loaded)");  // 8 files: within the bound
 }
 
+// ---- reference.type: table --------------------------------------------------------
+TEST(ConfigTable, PointsAreReadInTicksRelativeToTheFile) {
+  const fs::path d = extends_dir();
+  write(d / "sub" / "points.csv", "# comment\nt_s,angle_deg\n0,0\n\n0.5, 30\n2,30\r\n3.25,-10\n");
+  const std::string paper_from_d = fs::relative(kConfigDir / "paper.yaml", d).string();
+  write(d / "table.yaml", "extends: " + paper_from_d +
+                              "\ncontroller:\n  reference:\n    type: table\n    table_file: sub/points.csv\n");
+  const kneectl::Scenario s = kneectl::load_scenario((d / "table.yaml").string());
+  ASSERT_NE(s.reference_table, nullptr);
+  const kneectl::ReferenceTable<double>& t = *s.reference_table;
+  ASSERT_EQ(t.count, 4u);
+  EXPECT_EQ(t.tick[1], 50u);
+  EXPECT_EQ(t.tick[3], 325u);
+  EXPECT_EQ(t.angle_rad[1], 30.0 * std::numbers::pi / 180.0);
+  EXPECT_EQ(s.loop.controller.reference.table, &t);
+  const kneectl::Scenario copy = s;  // the copy's reference still points at live points
+  EXPECT_EQ(copy.loop.controller.reference.table->count, 4u);
+}
+
+TEST(ConfigTable, BadTablesAreOneLineNamingFileLineAndKey) {
+  const fs::path d = extends_dir();
+  const std::string paper_from_d = fs::relative(kConfigDir / "paper.yaml", d).string();
+  const auto config = [&](const std::string& name, const std::string& csv) {
+    if (!csv.empty()) write(d / (name + ".csv"), csv);
+    return write(d / (name + ".yaml"), "extends: " + paper_from_d +
+                                           "\ncontroller:\n  reference:\n    type: table\n    table_file: " + name +
+                                           ".csv\n");
+  };
+  std::string many = "t_s,angle_deg\n";
+  for (int i = 0; i <= 1024; ++i) many += std::to_string(i) + ",1\n";
+  const std::pair<fs::path, std::string> cases[] = {
+      {config("t_text", "0,0\n1,abc\n"), "t_text.csv:2: expected t_s,angle_deg (two finite numbers), got \"1,abc\""},
+      {config("t_order", "0,0\n2,1\n1,1\n"), "t_order.csv:3: expected times increasing"},
+      {config("t_whole", "0,0\n0.015,1\n"), "t_whole.csv:2: expected a time that is a whole number of ticks"},
+      {config("t_negative", "-1,0\n"), "t_negative.csv:1: expected a time >= 0 s"},
+      {config("t_empty", "# nothing\n"), "t_empty.csv: no points"},
+      {config("t_many", many), "t_many.csv:1026: more than 1024 points"},
+      {config("t_missing", ""), "t_missing.csv: cannot open"},
+  };
+  for (const auto& [file, expected] : cases) {
+    const std::string e = load_error(file);
+    EXPECT_NE(e.find(file.string() + ":5: controller.reference.table_file: "), std::string::npos) << e;
+    EXPECT_NE(e.find(expected), std::string::npos) << e;
+    EXPECT_EQ(e.find('\n'), std::string::npos);
+  }
+  // type table without a file: the key is required.
+  write(d / "t_nofile.yaml", "extends: " + paper_from_d + "\ncontroller:\n  reference:\n    type: table\n");
+  EXPECT_NE(load_error(d / "t_nofile.yaml").find("controller.reference.table_file: required key is missing"),
+            std::string::npos);
+}
+
 }  // namespace

@@ -790,3 +790,55 @@ TEST(KneeSimCli, CvodeAgreesWithRk4) {
 #endif
 
 }  // namespace
+
+// --decimate N (issue 13): the rows of ticks 0, N, 2N, ... and the last,
+// byte for byte those of the full CSV; the summary is the full run's.
+TEST(KneeSimCsv, DecimateKeepsEveryNthRowAndTheWholeRunsSummary) {
+  const std::string json_full = (fs::path(CLI_TEST_WORK_DIR) / "decimate_full.json").string();
+  const std::string json_dec = (fs::path(CLI_TEST_WORK_DIR) / "decimate_7.json").string();
+  fs::create_directories(CLI_TEST_WORK_DIR);
+  const ProcessResult full = knee_sim({"--config", kPaper, "--summary-json", json_full});
+  const ProcessResult dec = knee_sim({"--config", kPaper, "--decimate", "7", "--summary-json", json_dec});
+  ASSERT_EQ(full.exit_code, 0) << full.err;
+  ASSERT_EQ(dec.exit_code, 0) << dec.err;
+  std::vector<std::string> all = split(full.out, '\n'), some = split(dec.out, '\n');
+  all.pop_back();  // the text ends in a newline
+  some.pop_back();
+  ASSERT_EQ(all.size(), 10002u);
+  std::vector<std::string> expected{all[0]};
+  for (std::size_t k = 0; k <= 10000; ++k)
+    if (k % 7 == 0 || k == 10000) expected.push_back(all[k + 1]);
+  EXPECT_EQ(some, expected);
+  EXPECT_EQ(full.err, dec.err);
+  std::ifstream a(json_full), b(json_dec);
+  const std::string ja((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
+  const std::string jb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
+  EXPECT_FALSE(ja.empty());
+  EXPECT_EQ(ja, jb);
+  for (const char* bad : {"0", "-1", "x"}) {
+    const ProcessResult r = knee_sim({"--config", kPaper, "--decimate", bad});
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_TRUE(r.out.empty()) << bad;
+  }
+}
+
+// config/session_60min.yaml runs (360,001 ticks, the table reference) and
+// its CSV's reference follows the table: 60 deg held at 30 s, 0 at rest.
+TEST(KneeSimCsv, SixtyMinuteSessionFollowsItsTable) {
+  const ProcessResult r =
+      knee_sim({"--config", (kSource / "config" / "session_60min.yaml").string(), "--decimate", "500"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Csv csv = parse_csv(r.out);
+  ASSERT_EQ(csv.rows.size(), 721u);
+  const std::size_t t = column(csv, "t_s"), ref = column(csv, "ref_deg");
+  for (const auto& row : csv.rows) {
+    const double in_block = std::fmod(row[t], 120.0);
+    if (in_block >= 5.0 && in_block <= 60.0) {
+      EXPECT_NEAR(row[ref], 60.0, 1e-12) << row[t];
+    }
+    if (in_block >= 65.0) {
+      EXPECT_EQ(row[ref], 0.0) << row[t];
+    }
+  }
+  EXPECT_NE(r.err.find("reference table, 360001 ticks"), std::string::npos) << r.err;
+}

@@ -4,6 +4,7 @@ kneectl_add_gtest(core_tests
   observer_test.cpp
   pid_antiwindup_test.cpp
   pid_test.cpp
+  reference_test.cpp
   plant_test.cpp
   rk4_test.cpp
   safety_test.cpp

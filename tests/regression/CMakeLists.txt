@@ -50,3 +50,8 @@ add_test(NAME regression_reproduction_doc_up_to_date
 kneectl_add_gtest(kneectl_smooth_handover_test smooth_handover_test.cpp)
 target_link_libraries(kneectl_smooth_handover_test PRIVATE kneectl::sim)
 target_compile_definitions(kneectl_smooth_handover_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The 60-minute session (issue 13): float and double controllers choose the same modes.
+kneectl_add_gtest(kneectl_session_test session_test.cpp)
+target_link_libraries(kneectl_session_test PRIVATE kneectl::sim)
+target_compile_definitions(kneectl_session_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
