@@ -169,7 +169,7 @@ class HybridController {
     if (!state_.safety.faulted()) return FaultCause::none;
     const FaultCause blocked = supervisor().clear(state_.safety, sample);
     if (blocked != FaultCause::none) return blocked;
-    const Scalar error_rad = reference_at_tick(config_.reference, state_.tick, config_.rate_hz) - sample.theta_rad;
+    const Scalar error_rad = reference_now() - sample.theta_rad;
     start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm, error_rad, Scalar(0), dt_s_);
     start_loop(fes_pid_, state_.fes_pid, Scalar(0), error_rad, Scalar(0), dt_s_);
     state_.previous_error_rad = error_rad;
@@ -218,7 +218,7 @@ class HybridController {
 
     // 1. reference and error; the supervisor looks at the sample first
     const Scalar theta_rad = sample.theta_rad;
-    cmd.reference_rad = reference_at_tick(config_.reference, state_.tick, config_.rate_hz);  // t_k = k / rate (spec §1)
+    cmd.reference_rad = reference_now();  // t_k = k / rate (spec §1)
     cmd.error_rad = cmd.reference_rad - theta_rad;
     const bool measurement_ok = std::isfinite(theta_rad);
     if (!measurement_ok) cmd.status |= status::measurement_not_finite;
@@ -302,6 +302,11 @@ class HybridController {
     state_.applied_u_fes = cmd.u_fes;
     ++state_.tick;
     return cmd;
+  }
+
+  // The reference at this tick; one out-of-line copy for both callers (firmware flash).
+  [[gnu::noinline]] Scalar reference_now() const noexcept {
+    return reference_at_tick(config_.reference, state_.tick, config_.rate_hz);
   }
 
   // One call site for the observer's RK4 (it is the tick's largest part), so

@@ -30,16 +30,17 @@ enum class ReferenceType : std::uint8_t {
 template <typename Scalar>
 struct ReferenceTable {
   static constexpr std::size_t kCapacity = 1024;
+  static constexpr std::uint64_t kMaxSegmentTicks = std::uint64_t{1} << 24;  // exact in float
   std::array<std::uint64_t, kCapacity> tick{};
   std::array<Scalar, kCapacity> angle_rad{};
   std::size_t count = 0;
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
-    if (count == 0 || count > kCapacity) return {"table_file", "between 1 and 1024 points"};
-    for (std::size_t i = 0; i < count; ++i) {
-      if (!detail::finite(angle_rad[i])) return {"table_file", "finite angles"};
-      if (i > 0 && !(tick[i] > tick[i - 1])) return {"table_file", "strictly increasing times"};
-    }
+    // One message for every table problem (firmware flash); the loader names the line.
+    bool ok = count >= 1 && count <= kCapacity;
+    for (std::size_t i = 0; ok && i < count; ++i)
+      ok = detail::finite(angle_rad[i]) && (i == 0 || (tick[i] > tick[i - 1] && tick[i] - tick[i - 1] <= kMaxSegmentTicks));
+    if (!ok) return {"table_file", "a valid table (docs/config.md)"};
     return {};
   }
 
@@ -52,9 +53,10 @@ struct ReferenceTable {
       const std::size_t mid = lo + (hi - lo) / 2;
       (tick[mid] <= k ? lo : hi) = mid;
     }
-    // Both differences are tick counts within one segment, exact in Scalar
-    // for segments shorter than 2^24 ticks (46 h at 100 Hz; the loader checks).
-    const Scalar f = static_cast<Scalar>(k - tick[lo]) / static_cast<Scalar>(tick[hi] - tick[lo]);
+    // Both differences are tick counts within one segment (<= 2^24, checked
+    // by validate()), exact in Scalar; 32-bit, so no 64-bit conversion call.
+    const Scalar f = static_cast<Scalar>(static_cast<std::uint32_t>(k - tick[lo])) /
+                     static_cast<Scalar>(static_cast<std::uint32_t>(tick[hi] - tick[lo]));
     return angle_rad[lo] + (angle_rad[hi] - angle_rad[lo]) * f;
   }
 };
@@ -87,10 +89,8 @@ struct ReferenceConfig {
           return {"frequency_hz", "a finite number >= 0"};
         break;
       case ReferenceType::table:
-        if (table == nullptr) return {"table_file", "a table of points"};
+        if (table == nullptr) return {"table_file", "a valid table (docs/config.md)"};
         return table->validate();
-      default:
-        return {"type", "one of ramp_hold, ramp, sine, table"};
     }
     return {};
   }
@@ -130,9 +130,11 @@ template <typename Scalar>
   if constexpr (std::numeric_limits<Scalar>::digits < std::numeric_limits<double>::digits) {
     if (r.type == ReferenceType::sine && r.frequency_hz > Scalar(0)) {
       const Scalar period_ticks = rate_hz / r.frequency_hz;
-      const Scalar whole = std::round(period_ticks);
-      if (whole >= Scalar(1) && whole < Scalar(16777216) && std::abs(period_ticks - whole) <= Scalar(1e-4) * whole)
-        k %= static_cast<std::uint64_t>(whole);
+      if (period_ticks >= Scalar(1) && period_ticks < Scalar(16777216)) {
+        // Through uint32: float -> uint64 is a soft-double call on Cortex-M.
+        const auto whole = static_cast<std::uint32_t>(period_ticks + Scalar(0.5));
+        if (std::abs(period_ticks - static_cast<Scalar>(whole)) <= Scalar(1e-4) * period_ticks) k %= whole;
+      }
     }
   }
   return reference_rad(r, static_cast<Scalar>(k) / rate_hz);
