@@ -62,6 +62,11 @@ add_subdirectory(src)
 if(KNEECTL_BUILD_APPS)
   add_subdirectory(apps)
 endif()
+# The Python module (python/, docs/python.md); the asan preset turns it off.
+option(KNEECTL_PYTHON "Build the Python module kneectl (pybind11-dev, python3-dev)" ${KNEECTL_BUILD_APPS})
+if(KNEECTL_BUILD_APPS AND KNEECTL_PYTHON)
+  add_subdirectory(python)
+endif()
 
 include(cmake/install.cmake)
 

@@ -71,3 +71,8 @@ add_subdirectory(firmware)
 add_subdirectory(peer)
 add_subdirectory(regression)
 add_subdirectory(docs)
+
+# The Python module under /usr/bin/python3 (label python).
+if(TARGET kneectl_python)
+  add_subdirectory(python)
+endif()

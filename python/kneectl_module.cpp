@@ -1,0 +1,272 @@
+// The Python module kneectl._kneectl (docs/python.md): simulate() runs one
+// scenario as knee_sim does and returns its columns as numpy arrays,
+// Controller wraps HybridController<double> tick by tick, run_sweep() runs a
+// sweep as knee_sweep does. simulate and run_sweep release the GIL while
+// they load and run. Not real-time code.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config_loader.hpp"
+#include "csv_writer.hpp"
+#include "kneectl/closed_loop.hpp"
+#include "run_metrics.hpp"
+#include "scenario_config.hpp"
+#include "sweep.hpp"
+
+#if defined(KNEECTL_HAVE_CVODE)
+#include "cvode_stepper.hpp"
+#endif
+
+namespace py = pybind11;
+
+namespace {
+
+// {key: value} as --set arguments, in the dict's order. Floats go as repr()
+// (the shortest text that reads back to the same double), bools as true/false.
+std::vector<kneectl::Override> overrides_of(const py::dict& overrides) {
+  std::vector<kneectl::Override> out;
+  for (const auto& [k, v] : overrides) {
+    std::string value;
+    if (py::isinstance<py::bool_>(v)) value = v.cast<bool>() ? "true" : "false";
+    else if (py::isinstance<py::float_>(v)) value = py::repr(v).cast<std::string>();
+    else value = py::str(v).cast<std::string>();
+    out.push_back({py::str(k).cast<std::string>(), value});
+  }
+  return out;
+}
+
+py::dict summary_dict(const kneectl::RunSummary& s) {
+  py::dict d;
+  d["rows"] = s.rows;
+  d["rms_error_deg"] = s.rms_error_deg;
+  d["max_abs_error_deg"] = s.max_abs_error_deg;
+  d["max_abs_error_t_s"] = s.max_abs_error_t_s;
+  d["ramp_end_s"] = s.ramp_end_s;
+  d["max_abs_error_after_ramp_deg"] = s.max_abs_error_after_ramp_deg;
+  d["fatigue_window_start_s"] = s.fatigue_window_start_s;
+  d["fatigue_min_in_window"] = s.fatigue_min_in_window;
+  d["fatigue_max_in_window"] = s.fatigue_max_in_window;
+  d["fatigue_end"] = s.fatigue_end;
+  d["t_end_s"] = s.t_end_s;
+  d["ise_rad2_s"] = s.ise_rad2_s;
+  d["ise_deg2_s"] = s.ise_deg2_s;
+  d["iae_rad_s"] = s.iae_rad_s;
+  d["itae_rad_s2"] = s.itae_rad_s2;
+  d["stimulation_charge_mC"] = s.stimulation_charge_mC;
+  d["motor_energy_J"] = s.motor_energy_J;
+  d["fes_duty_fraction"] = s.fes_duty_fraction;
+  d["max_abs_error_handover_deg"] = s.max_abs_error_handover_deg;
+  py::list switches;
+  for (const kneectl::ModeSwitch& w : s.switches)
+    switches.append(py::make_tuple(w.tick, w.t_s, kneectl::direction_name(w)));
+  d["switches"] = switches;
+  return d;
+}
+
+struct SimulationOutput {
+  std::vector<kneectl::CsvRow> rows;
+  std::vector<double> theta_rad;
+  kneectl::RunSummary summary;
+  kneectl::RunResult result;
+  std::string integrator_failure;
+  std::vector<std::string> warnings;
+};
+
+template <typename Stepper>
+kneectl::RunResult run_rows(const kneectl::Scenario& s, Stepper& stepper, SimulationOutput& out,
+                            kneectl::RunMetrics& metrics, std::uint64_t decimate) {
+  kneectl::ClosedLoop<double> loop(s.loop);
+  const std::uint64_t last = s.loop.duration_ticks;
+  const auto sink = [&](const kneectl::TickRecord<double>& record) {
+    const kneectl::CsvRow row = kneectl::make_csv_row(record);
+    metrics.add(row, record.tick, (record.command.status & kneectl::status::mode_changed) != 0);
+    if (record.tick % decimate != 0 && record.tick != last) return;
+    out.rows.push_back(row);
+    out.theta_rad.push_back(record.state[kneectl::state_index::theta]);
+  };
+  if (!s.has_faults()) return loop.run(stepper, sink);
+  kneectl::FaultInjector faults(s.faults);
+  return loop.run(stepper, sink, faults);
+}
+
+template <typename T, typename F>
+py::array_t<T> column(const std::vector<kneectl::CsvRow>& rows, F field) {
+  py::array_t<T> a(static_cast<py::ssize_t>(rows.size()));
+  auto v = a.template mutable_unchecked<1>();
+  for (std::size_t i = 0; i < rows.size(); ++i) v(static_cast<py::ssize_t>(i)) = static_cast<T>(field(rows[i]));
+  return a;
+}
+
+py::dict simulate(const std::string& config_path, const py::dict& overrides_dict, const std::string& integrator,
+                  std::uint64_t decimate) {
+  if (decimate == 0) throw py::value_error("decimate: expected a whole number >= 1");
+  std::vector<kneectl::Override> overrides = overrides_of(overrides_dict);
+  if (integrator != "rk4" && integrator != "cvode")
+    throw py::value_error("integrator: expected \"rk4\" or \"cvode\", got \"" + integrator + "\"");
+  overrides.push_back({"simulation.integrator", integrator});
+  SimulationOutput out;
+  {
+    py::gil_scoped_release release;
+    const kneectl::Scenario s = kneectl::load_scenario(config_path, overrides);
+    out.warnings = s.warnings;
+    kneectl::RunMetrics metrics({s.reference_settled_s(), 30.0});
+    out.rows.reserve(static_cast<std::size_t>(s.loop.duration_ticks / decimate + 2));
+    if (s.integrator == kneectl::Integrator::rk4) {
+      kneectl::Rk4Stepper<double> rk4{s.loop.substeps};
+      out.result = run_rows(s, rk4, out, metrics, decimate);
+    } else {
+#if defined(KNEECTL_HAVE_CVODE)
+      const std::optional<long> max_steps =
+          s.cvode_max_steps ? std::optional<long>(static_cast<long>(*s.cvode_max_steps)) : std::nullopt;
+      kneectl::CvodeStepper cvode(s.cvode_rtol, s.cvode_atol, max_steps);
+      out.result = run_rows(s, cvode, out, metrics, decimate);
+      if (out.result.status == kneectl::RunStatus::integrator_failed) out.integrator_failure = cvode.error_message();
+#else
+      throw std::runtime_error("the cvode integrator is not built into this module");
+#endif
+    }
+    out.summary = metrics.summary();
+  }
+  using R = kneectl::CsvRow;
+  py::dict d;
+  d["t_s"] = column<double>(out.rows, [](const R& r) { return r.t_s; });
+  d["ref_deg"] = column<double>(out.rows, [](const R& r) { return r.ref_deg; });
+  d["theta_deg"] = column<double>(out.rows, [](const R& r) { return r.theta_deg; });
+  d["error_deg"] = column<double>(out.rows, [](const R& r) { return r.error_deg; });
+  d["omega_deg_s"] = column<double>(out.rows, [](const R& r) { return r.omega_deg_s; });
+  d["activation"] = column<double>(out.rows, [](const R& r) { return r.activation; });
+  d["fatigue"] = column<double>(out.rows, [](const R& r) { return r.fatigue; });
+  d["fatigue_estimate"] = column<double>(out.rows, [](const R& r) { return r.fatigue_estimate; });
+  d["u_fes"] = column<double>(out.rows, [](const R& r) { return r.u_fes; });
+  d["current_mA"] = column<double>(out.rows, [](const R& r) { return r.current_mA; });
+  d["tau_motor_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_motor_Nm; });
+  d["tau_fes_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_fes_Nm; });
+  d["tau_passive_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_passive_Nm; });
+  d["tau_gravity_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_gravity_Nm; });
+  d["mode"] = column<std::int64_t>(out.rows, [](const R& r) { return r.mode; });
+  d["stage"] = column<std::int64_t>(out.rows, [](const R& r) { return r.stage; });
+  d["status"] = column<std::int64_t>(out.rows, [](const R& r) { return r.status; });
+  d["fault"] = column<std::int64_t>(out.rows, [](const R& r) { return r.fault; });
+  py::array_t<double> theta(static_cast<py::ssize_t>(out.theta_rad.size()), out.theta_rad.data());
+  d["theta_rad"] = theta;  // not a CSV column: the exact state, for feeding a Controller
+  py::dict summary = summary_dict(out.summary);
+  const char* status = "completed";
+  if (out.result.status == kneectl::RunStatus::non_finite_state) status = "non_finite_state";
+  if (out.result.status == kneectl::RunStatus::integrator_failed) status = "integrator_failed";
+  summary["status"] = status;
+  summary["failed_tick"] = out.result.failed_tick;
+  if (!out.integrator_failure.empty()) summary["integrator_failure"] = out.integrator_failure;
+  summary["warnings"] = out.warnings;
+  d["summary"] = summary;
+  return d;
+}
+
+// A controller from a config file (its controller.* and simulation.rate_hz),
+// ticked from Python. The Scenario stays alive with it (a table reference's points).
+class PyController {
+ public:
+  PyController(const std::string& config_path, const py::dict& overrides)
+      : scenario_(std::make_unique<kneectl::Scenario>(kneectl::load_scenario(config_path, overrides_of(overrides)))),
+        controller_(scenario_->loop.controller) {}
+
+  py::dict tick(double theta_rad, std::optional<double> fatigue, std::optional<std::uint32_t> sequence,
+                std::uint32_t missed_ticks, bool emergency_stop) {
+    kneectl::SensorSample<double> s{};
+    s.theta_rad = theta_rad;
+    s.has_sequence = sequence.has_value();
+    s.sequence = sequence.value_or(0);
+    s.missed_ticks = missed_ticks;
+    s.emergency_stop = emergency_stop;
+    const kneectl::Command<double> c = fatigue ? controller_.tick(s, *fatigue) : controller_.tick(s);
+    py::dict d;
+    d["tick"] = c.tick;
+    d["reference_rad"] = c.reference_rad;
+    d["error_rad"] = c.error_rad;
+    d["motor_torque_Nm"] = c.motor_torque_Nm;
+    d["u_fes"] = c.u_fes;
+    d["current_mA"] = c.current_mA;
+    d["fatigue_estimate"] = c.fatigue_estimate;
+    d["mode"] = static_cast<int>(c.mode);
+    d["stage"] = c.stage;
+    d["status"] = c.status;
+    d["fault"] = static_cast<int>(c.fault);
+    return d;
+  }
+  void reset() { controller_.reset(); }
+  int clear_fault(double theta_rad) {
+    kneectl::SensorSample<double> s{};
+    s.theta_rad = theta_rad;
+    return static_cast<int>(controller_.clear_fault(s));
+  }
+  void emergency_stop() { controller_.emergency_stop(); }
+  [[nodiscard]] double fatigue_estimate() const { return controller_.fatigue_estimate(); }
+  [[nodiscard]] double rate_hz() const { return controller_.config().rate_hz; }
+  [[nodiscard]] int fault() const { return static_cast<int>(controller_.fault()); }
+
+ private:
+  std::unique_ptr<kneectl::Scenario> scenario_;  // first: the controller's config points into it
+  kneectl::HybridController<double> controller_;
+};
+
+// The sweep's CSV text (header and rows, as knee_sweep writes them) and the failed count.
+py::tuple run_sweep(const std::string& config_path, const std::string& sweep_path, unsigned jobs,
+                    std::uint64_t shard_index, std::uint64_t shard_count, const py::dict& overrides_dict) {
+  if (shard_count == 0 || shard_index >= shard_count)
+    throw py::value_error("shard: expected (i, N) with 0 <= i < N");
+  const std::vector<kneectl::Override> overrides = overrides_of(overrides_dict);
+  std::string text;
+  std::uint64_t failed = 0;
+  {
+    py::gil_scoped_release release;
+    const kneectl::SweepSpec spec = kneectl::load_sweep(sweep_path);
+    const kneectl::SweepBase base = kneectl::load_sweep_base(config_path, overrides, spec);
+    kneectl::SweepOptions options;
+    options.jobs = jobs == 0 ? 1 : jobs;
+    options.shard_index = shard_index;
+    options.shard_count = shard_count;
+    text = kneectl::sweep_csv_header(spec) + "\n";
+    failed = kneectl::run_sweep(base, spec, options, [&text](const std::string& row) { text += row; });
+  }
+  return py::make_tuple(text, failed);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_kneectl, m) {
+  m.doc() = "kneectl: the knee hybrid neuroprosthesis controller (Ghajari et al. 2022); see docs/python.md";
+  static py::exception<kneectl::ConfigError> config_error(m, "ConfigError", PyExc_ValueError);
+  static py::exception<kneectl::SweepError> sweep_error(m, "SweepError", PyExc_ValueError);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const kneectl::ConfigError& e) {
+      PyErr_SetString(config_error.ptr(), e.what());
+    } catch (const kneectl::SweepError& e) {
+      PyErr_SetString(sweep_error.ptr(), e.what());
+    }
+  });
+  m.def("simulate", &simulate, py::arg("config_path"), py::arg("overrides") = py::dict(),
+        py::arg("integrator") = "rk4", py::arg("decimate") = 1,
+        "Run one scenario as knee_sim does: {column: numpy array} with the CSV's columns, theta_rad, and 'summary'.");
+  py::class_<PyController>(m, "Controller", "HybridController<double> from a config file, ticked from Python")
+      .def(py::init<const std::string&, const py::dict&>(), py::arg("config_path"), py::arg("overrides") = py::dict())
+      .def("tick", &PyController::tick, py::arg("theta_rad"), py::arg("fatigue") = py::none(),
+           py::arg("sequence") = py::none(), py::arg("missed_ticks") = 0, py::arg("emergency_stop") = false,
+           "One control period on the measured angle (rad); returns the command as a dict")
+      .def("reset", &PyController::reset)
+      .def("clear_fault", &PyController::clear_fault, py::arg("theta_rad"))
+      .def("emergency_stop", &PyController::emergency_stop)
+      .def_property_readonly("fatigue_estimate", &PyController::fatigue_estimate)
+      .def_property_readonly("rate_hz", &PyController::rate_hz)
+      .def_property_readonly("fault", &PyController::fault);
+  m.def("run_sweep", &run_sweep, py::arg("config_path"), py::arg("sweep_path"), py::arg("jobs") = 1,
+        py::arg("shard_index") = 0, py::arg("shard_count") = 1, py::arg("overrides") = py::dict(),
+        "Run a sweep as knee_sweep does; returns (csv_text, failed_count)");
+}
