@@ -158,8 +158,9 @@ class SweepReader {
     std::array<bool, 2> have{};
     for (const auto& kv : node) {
       const std::string name = scalar_key(kv.first, path);
-      const int i = name == f1 ? 0 : name == f2 ? 1 : -1;
-      if (i < 0) fail(&kv.first, path + "." + name, std::string("unknown key; valid keys: ") + f1 + ", " + f2);
+      if (name != f1 && name != f2)
+        fail(&kv.first, path + "." + name, std::string("unknown key; valid keys: ") + f1 + ", " + f2);
+      const std::size_t i = name == f1 ? 0 : 1;
       if (have[i]) fail(&kv.first, path + "." + name, "duplicate key");
       have[i] = true;
       out[i] = number(kv.second, path + "." + name);
