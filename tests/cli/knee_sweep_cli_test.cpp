@@ -152,6 +152,28 @@ TEST(KneeSweep, ARowIsKneeSimWithTheRowsValues) {
   EXPECT_EQ(row.at(column(header, "status")), "completed");
 }
 
+TEST(KneeSweep, RunsDirHoldsEachScenariosKneeSimCsv) {
+  const std::string sweep =
+      write_file("runs_dir.yaml", "parameters:\n  controller.fes_pid.kp: {grid: [1.87, 2.5]}\n");
+  const fs::path dir = kWork / "runs";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const ProcessResult r = knee_sweep({"--config", kPaper, "--sweep", sweep, "--set", kShortRun, "--runs-dir", dir.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ProcessResult sim = run_process({kKneeSim, "--config", kPaper, "--set", kShortRun, "--set",
+                                         "controller.fes_pid.kp=2.5"}, kKillAfterS);
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  std::ifstream in(dir / "scenario_1.csv", std::ios::binary);
+  const std::string csv((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_FALSE(csv.empty());
+  EXPECT_TRUE(csv == sim.out);
+  EXPECT_TRUE(fs::exists(dir / "scenario_0.csv"));
+  // Without the option no per-run file is written.
+  const ProcessResult plain = knee_sweep({"--config", kPaper, "--sweep", sweep, "--set", kShortRun});
+  ASSERT_EQ(plain.exit_code, 0);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 2);
+}
+
 TEST(KneeSweep, AFailingScenarioIsARowAndTheSweepGoesOn) {
   // 1 deg/s of allowed knee speed: the ramp faults the supervisor at once.
   const std::string sweep =
