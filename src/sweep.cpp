@@ -591,10 +591,11 @@ std::uint64_t run_sweep(const SweepBase& base, const SweepSpec& spec, const Swee
       cv.notify_one();
     }
   };
+  // The workers run the scenarios; the caller's thread only writes rows in
+  // order and reports progress (so it does both while the sweep runs, also
+  // with one job).
   std::vector<std::thread> threads;
-  for (unsigned i = 1; i < jobs; ++i) threads.emplace_back(work);
-  // With one job the caller's thread works too, and emits at the end.
-  if (jobs == 1) work();
+  for (unsigned i = 0; i < jobs; ++i) threads.emplace_back(work);
   std::uint64_t failed = 0;
   std::uint64_t emitted = 0;
   auto last_progress = std::chrono::steady_clock::now();
