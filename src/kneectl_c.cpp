@@ -22,10 +22,11 @@ constexpr std::uint32_t initialized_magic = 0x4B4E4545u;  // "KNEE"
 // kneectl_controller's size is ABI: the controller may grow inside it without
 // a version bump. The fatigue estimator of issue 15 (its EKF state, 124 B,
 // and its model, 144 B) spent the 320 B reserve that was kept for it:
-// HybridController<float> is 984 B on x86-64. What is left is this reserve;
-// the next growth past the storage means a larger
-// KNEECTL_CONTROLLER_STORAGE_BYTES and a new KNEECTL_API_VERSION.
-constexpr std::size_t storage_reserve_bytes = 32;
+// HybridController<float> was 984 B on x86-64; issue 13's table reference
+// (the reference config's pointer to a caller-owned table) took it to
+// 1000 B, leaving 24 B, which is this reserve. The next growth past it means
+// a larger KNEECTL_CONTROLLER_STORAGE_BYTES and a new KNEECTL_API_VERSION.
+constexpr std::size_t storage_reserve_bytes = 24;
 static_assert(sizeof(Controller) <= KNEECTL_CONTROLLER_STORAGE_BYTES,
               "KNEECTL_CONTROLLER_STORAGE_BYTES too small for HybridController<float>");
 static_assert(sizeof(Controller) + storage_reserve_bytes <= KNEECTL_CONTROLLER_STORAGE_BYTES,

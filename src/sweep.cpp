@@ -158,8 +158,9 @@ class SweepReader {
     std::array<bool, 2> have{};
     for (const auto& kv : node) {
       const std::string name = scalar_key(kv.first, path);
-      const int i = name == f1 ? 0 : name == f2 ? 1 : -1;
-      if (i < 0) fail(&kv.first, path + "." + name, std::string("unknown key; valid keys: ") + f1 + ", " + f2);
+      if (name != f1 && name != f2)
+        fail(&kv.first, path + "." + name, std::string("unknown key; valid keys: ") + f1 + ", " + f2);
+      const std::size_t i = name == f1 ? 0 : 1;
       if (have[i]) fail(&kv.first, path + "." + name, "duplicate key");
       have[i] = true;
       out[i] = number(kv.second, path + "." + name);
@@ -590,10 +591,11 @@ std::uint64_t run_sweep(const SweepBase& base, const SweepSpec& spec, const Swee
       cv.notify_one();
     }
   };
+  // The workers run the scenarios; the caller's thread only writes rows in
+  // order and reports progress (so it does both while the sweep runs, also
+  // with one job).
   std::vector<std::thread> threads;
-  for (unsigned i = 1; i < jobs; ++i) threads.emplace_back(work);
-  // With one job the caller's thread works too, and emits at the end.
-  if (jobs == 1) work();
+  for (unsigned i = 0; i < jobs; ++i) threads.emplace_back(work);
   std::uint64_t failed = 0;
   std::uint64_t emitted = 0;
   auto last_progress = std::chrono::steady_clock::now();

@@ -5,8 +5,10 @@
 # blend hand-over and feed-forward add 1.1 KiB (22.3 KiB); the hysteresis
 # scheduler and issue 15's estimator entry points in the C API bring it to
 # 23,560 B, and kneectl_options (PID options, blend, hysteresis, model, with
-# their field-path checks) to 25,024 B. The budget is 25 KiB: a ratchet
-# against unnoticed growth, not issue 10's target, which is missed (see the
+# their field-path checks) to 25,024 B, and issue 13's table reference and
+# exact tick time to 25,880 B (the estimator is left out of the firmware:
+# KNEECTL_FATIGUE_ESTIMATOR=0). The budget is 26 KiB: a ratchet against
+# unnoticed growth, not issue 10's target, which is missed (see the
 # issue notes; the C API's field-name table is the first thing to shrink).
 # RAM holds the 1 KiB C API storage.
 #   cmake -DSIZE=… -DELF=… -DOBJECT=… -DFLASH_BUDGET=… -DRAM_BUDGET=… [-DLABEL=…] -P size_report.cmake
