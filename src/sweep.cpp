@@ -17,6 +17,7 @@
 #include <numbers>
 #include <set>
 #include <thread>
+#include <vector>
 
 #include "csv_writer.hpp"
 #include "run_metrics.hpp"
@@ -64,7 +65,12 @@ class SweepReader {
       fail(nullptr, "", "is larger than the " + std::to_string(limits_.max_file_bytes) + "-byte limit for a sweep file");
     YAML::Node root;
     try {
-      root = YAML::Load(text);  // one document; Load asks the parser once, so it always ends
+      // All documents, so a second one is an error rather than silently
+      // ignored; the file is at most max_file_bytes, so this is bounded.
+      const std::vector<YAML::Node> documents = YAML::LoadAll(text);
+      if (documents.size() > 1)
+        fail(&documents[1], "", "a second YAML document; a sweep file holds one");
+      if (!documents.empty()) root = documents[0];
     } catch (const YAML::Exception& e) {
       std::string out = source_;
       if (!e.mark.is_null() && e.mark.line >= 0) out += ":" + std::to_string(e.mark.line + 1);

@@ -231,6 +231,8 @@ TEST(KneeSweep, BadSweepFilesAreExit3WithOneLineNamingTheKey) {
        "samples: grid points x samples = 2 x 1000000 is more than the limit of 1000000 scenarios"},
       {"samples_without_draws", "samples: 3\nparameters:\n  plant.muscle.c0: {grid: [90]}\n", "samples: expected 1"},
       {"not_yaml", "parameters: [\n", "not valid YAML"},
+      {"two_documents", "parameters:\n  plant.muscle.c0: {grid: [90]}\n---\nparameters:\n  plant.muscle.c0: {grid: [91]}\n",
+       "a second YAML document"},
       {"duplicate", "parameters:\n  plant.muscle.c0: {grid: [90]}\n  plant.muscle.c0: {grid: [91]}\n",
        ":3: parameters.plant.muscle.c0: duplicate key"},
   };
