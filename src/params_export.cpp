@@ -40,7 +40,7 @@ std::optional<std::string> to_c_params(const Scenario& scenario, kneectl_params&
   if (auto e = pid_options("motor_pid", c.motor_pid)) return e;
   if (auto e = pid_options("fes_pid", c.fes_pid)) return e;
   if (c.handover.type != HandoverType::instant || c.handover.feedforward)
-    return std::string("controller.handover / controller.feedforward: not in the parameter block (C API v1 hands over instantly)");
+    return std::string("controller.handover / controller.feedforward: not in the parameter block (kneectl_params hands over instantly; kneectl_options carries them)");
   // kneectl_options carries these, the block does not: a firmware loading it
   // would silently run the observer, or hysteresis with the default 0.98.
   if (c.estimator.enabled)
