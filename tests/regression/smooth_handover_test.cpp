@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <numbers>
 #include <string>
 
@@ -52,6 +53,14 @@ Figures run(const std::string& config) {
   return f;
 }
 
+void print(const char* label, const Figures& f) {
+  std::printf("%-7s max|e| after ramp %.3f deg, RMS %.3f deg, mu min after 30 s %.4f, stimulated ticks %llu, "
+              "charge %.1f mA s, mode changes %llu\n",
+              label, f.max_error_after_ramp_deg, f.rms_error_deg, f.fatigue_min_from_30s,
+              static_cast<unsigned long long>(f.stimulated_ticks), f.charge_mA_s,
+              static_cast<unsigned long long>(f.mode_changes));
+}
+
 TEST(SmoothHandover, HoldsTheIssue12Figures) {
   const Figures paper = run("paper.yaml");
   const Figures smooth = run("smooth_handover.yaml");
@@ -62,16 +71,8 @@ TEST(SmoothHandover, HoldsTheIssue12Figures) {
   EXPECT_GE(static_cast<double>(smooth.stimulated_ticks), 0.9 * static_cast<double>(paper.stimulated_ticks));
   // Reported, not held: the PDT rule still decides the switches.
   EXPECT_EQ(smooth.mode_changes, paper.mode_changes);
-  std::printf("paper:  max|e| after ramp %.3f deg, RMS %.3f deg, mu min after 30 s %.4f, stimulated ticks %llu, "
-              "charge %.1f mA s, mode changes %llu\n",
-              paper.max_error_after_ramp_deg, paper.rms_error_deg, paper.fatigue_min_from_30s,
-              static_cast<unsigned long long>(paper.stimulated_ticks), paper.charge_mA_s,
-              static_cast<unsigned long long>(paper.mode_changes));
-  std::printf("smooth: max|e| after ramp %.3f deg, RMS %.3f deg, mu min after 30 s %.4f, stimulated ticks %llu, "
-              "charge %.1f mA s, mode changes %llu\n",
-              smooth.max_error_after_ramp_deg, smooth.rms_error_deg, smooth.fatigue_min_from_30s,
-              static_cast<unsigned long long>(smooth.stimulated_ticks), smooth.charge_mA_s,
-              static_cast<unsigned long long>(smooth.mode_changes));
+  print("paper:", paper);
+  print("smooth:", smooth);
 }
 
 // config/smooth_tuned.yaml: smooth_handover.yaml with the FES gains that
@@ -86,11 +87,7 @@ TEST(SmoothHandover, TunedConfigHoldsTheStretchTarget) {
   EXPECT_GE(tuned.fatigue_min_from_30s, 0.93);
   EXPECT_GE(static_cast<double>(tuned.stimulated_ticks), 0.9 * static_cast<double>(paper.stimulated_ticks));
   EXPECT_EQ(tuned.mode_changes, paper.mode_changes);
-  std::printf("tuned:  max|e| after ramp %.3f deg, RMS %.3f deg, mu min after 30 s %.4f, stimulated ticks %llu, "
-              "charge %.1f mA s, mode changes %llu\n",
-              tuned.max_error_after_ramp_deg, tuned.rms_error_deg, tuned.fatigue_min_from_30s,
-              static_cast<unsigned long long>(tuned.stimulated_ticks), tuned.charge_mA_s,
-              static_cast<unsigned long long>(tuned.mode_changes));
+  print("tuned:", tuned);
 }
 
 }  // namespace
