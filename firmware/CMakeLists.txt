@@ -120,6 +120,13 @@ kneectl_fw_executable(fw_rt_default ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_default PRIVATE KNEECTL_FW_DEFAULT_PARAMS)
 kneectl_fw_executable(fw_rt_cost ${KNEECTL_FW_RT_SOURCES} src/supervisor_probe.cpp)
 target_compile_definitions(fw_rt_cost PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_MEASURE_SUPERVISOR)
+if(KNEECTL_FW_ESTIMATOR)
+  # fw_rt_cost with μ̂ from the fatigue estimator: its cost on the target
+  # (docs/model.md section 11; run it as tests/firmware's firmware_rt_cost_qemu runs fw_rt_cost).
+  kneectl_fw_executable(fw_rt_cost_estimator ${KNEECTL_FW_RT_SOURCES} src/supervisor_probe.cpp)
+  target_compile_definitions(fw_rt_cost_estimator PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_MEASURE_SUPERVISOR
+                                                          KNEECTL_FW_ESTIMATOR_TICK)
+endif()
 kneectl_fw_executable(fw_rt_hang ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_hang PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_HANG_AT_TICK=500)
 kneectl_fw_executable(fw_rt_fault ${KNEECTL_FW_RT_SOURCES})
