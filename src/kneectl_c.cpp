@@ -518,14 +518,10 @@ kneectl::ParamError to_config(const kneectl_params& p, const kneectl_options& o,
     return {"options.fes_pid.derivative_on", "error or measurement"};
   if (o.handover_type > KNEECTL_HANDOVER_BLEND) return {"options.handover_type", "instant or blend"};
   if (o.fatigue_source > KNEECTL_FATIGUE_SOURCE_ESTIMATOR) return {"options.fatigue_source", "observer or estimator"};
-  // The options first, so a hysteresis threshold pair is judged with the
-  // caller's recovery_threshold, not the default.
+  // Set before to_config() validates, so a hysteresis threshold pair is
+  // judged with the caller's recovery_threshold (named through `renamed`).
   c.scheduler.recovery_threshold = o.recovery_threshold;
-  if (p.struct_size == sizeof(kneectl_params) && p.scheduler.type == KNEECTL_SCHEDULER_HYSTERESIS &&
-      !(o.recovery_threshold > p.scheduler.fatigue_threshold && o.recovery_threshold <= 1.0f))
-    return {"options.recovery_threshold", "a finite number in (scheduler.fatigue_threshold, 1]"};
   if (kneectl::ParamError e = to_config(p, c); !e.ok()) return e;
-  c.scheduler.recovery_threshold = o.recovery_threshold;
   c.motor_pid = with_options(c.motor_pid, o.motor_pid);
   c.fes_pid = with_options(c.fes_pid, o.fes_pid);
   if (kneectl::ParamError e = c.motor_pid.validate(); !e.ok()) return option_path(e, motor_pid_paths);
