@@ -46,7 +46,7 @@ void BM_ControllerTick(benchmark::State& state) {
     benchmark::DoNotOptimize(cmd);
     if (++k == kPaperRecords) {
       k = 0;
-      controller.reset();
+      controller.power_on_reset();
     }
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
@@ -71,7 +71,7 @@ void BM_ControllerTickEstimator(benchmark::State& state) {
     benchmark::DoNotOptimize(cmd);
     if (++k == kPaperRecords) {
       k = 0;
-      controller.reset();
+      controller.power_on_reset();
     }
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
@@ -97,7 +97,7 @@ void BM_ControllerTickProtected(benchmark::State& state) {
     benchmark::DoNotOptimize(cmd);
     if (++k == kPaperRecords) {
       k = 0;
-      controller.reset();
+      controller.power_on_reset();
     }
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
@@ -120,7 +120,7 @@ void BM_ControllerTickObserverSubsteps(benchmark::State& state) {
     benchmark::DoNotOptimize(cmd);
     if (++k == kPaperRecords) {
       k = 0;
-      controller.reset();
+      controller.power_on_reset();
     }
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));

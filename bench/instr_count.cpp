@@ -56,7 +56,7 @@ double run_ticks(const kneectl::bench::PaperTrajectory<Scalar>& traj, std::uint6
     acc += static_cast<double>(cmd.motor_torque_Nm + cmd.u_fes + cmd.fatigue_estimate);
     if (++k == kPaperRecords) {
       k = 0;
-      controller.reset();
+      controller.power_on_reset();
     }
   }
   return acc;
@@ -77,7 +77,7 @@ double run_protected_ticks(const kneectl::bench::PaperTrajectory<Scalar>& traj, 
     acc += static_cast<double>(cmd.motor_torque_Nm + cmd.u_fes + cmd.fatigue_estimate);
     if (++k == kPaperRecords) {
       k = 0;
-      controller.reset();
+      controller.power_on_reset();
     }
   }
   return acc;

@@ -201,7 +201,8 @@ class PyController {
     d["fault"] = static_cast<int>(c.fault);
     return d;
   }
-  void reset() { controller_.reset(); }
+  void reset() { controller_.reset(); }  // keeps a latched fault
+  void power_on_reset() { controller_.power_on_reset(); }
   int clear_fault(double theta_rad) {
     kneectl::SensorSample<double> s{};
     s.theta_rad = theta_rad;
@@ -262,7 +263,9 @@ PYBIND11_MODULE(_kneectl, m) {
       .def("tick", &PyController::tick, py::arg("theta_rad"), py::arg("fatigue") = py::none(),
            py::arg("sequence") = py::none(), py::arg("missed_ticks") = 0, py::arg("emergency_stop") = false,
            "One control period on the measured angle (rad); returns the command as a dict")
-      .def("reset", &PyController::reset)
+      .def("reset", &PyController::reset, "Back to tick 0; a latched fault stays latched")
+      .def("power_on_reset", &PyController::power_on_reset,
+           "Back to tick 0 and forget a latched fault: power-on only, never to resume after a fault")
       .def("clear_fault", &PyController::clear_fault, py::arg("theta_rad"))
       .def("emergency_stop", &PyController::emergency_stop)
       .def_property_readonly("fatigue_estimate", &PyController::fatigue_estimate)

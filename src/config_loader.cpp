@@ -106,7 +106,7 @@ const Key kSchema[] = {
   number("initial_state.activation",                  KNEECTL_FIELD(initial.activation),                   "",            fallback(0.0),                                  closed(0, 1),              "muscle activation at t = 0"),
   number("initial_state.fatigue",                     KNEECTL_FIELD(initial.fatigue),                      "",            fallback(1.0),                                  closed(0, 1),              "fatigue factor mu at t = 0 (1 = fresh)"),
   number("simulation.duration_s",                     KNEECTL_FIELD(duration_s),                           "s",           required(),                                     gt(0),                     "run length; a whole number of ticks at rate_hz"),
-  number("simulation.rate_hz",                        KNEECTL_FIELD(rate_hz),                              "Hz",          required(),                                     open_closed(0, 10000),      "controller rate; one CSV row per tick"),
+  number("simulation.rate_hz",                        KNEECTL_FIELD(rate_hz),                              "Hz",          required(),                                     closed(20, 10000),      "controller rate; one CSV row per tick; at least 20 Hz: a slower tick lets one command carry the knee across its range before the next check"),
   choice("simulation.integrator",                     KNEECTL_FIELD(integrator),                           kIntegrators,  fallback("rk4"),                                                           "plant integrator (spec 6)"),
   count ("simulation.substeps",                       KNEECTL_FIELD(loop.substeps),                                       fallback(10),                                   closed(1, kMaxSubsteps),   "RK4 steps per tick; also the fatigue observer's"),
   number("simulation.cvode.rtol",                     KNEECTL_FIELD(cvode_rtol),                           "",            fallback(1e-10),                                gt(0),                     "CVODE relative tolerance"),
@@ -179,17 +179,17 @@ const Key kSchema[] = {
   number("controller.estimator.strength_noise_per_sqrt_s", KNEECTL_FIELD(loop.controller.estimator.strength_noise_per_sqrt_s), "1/sqrt(s)", fallback(1e-4),    ge(0),                     "estimator: process noise density of the strength scale s, Q"),
   number("controller.estimator.initial_strength_std", KNEECTL_FIELD(loop.controller.estimator.initial_strength_std), "",  fallback(0.3),                          ge(0),                     "estimator: sigma of s at the start (s = 1 is the model's strength)"),
   number("controller.safety.max_current_mA",          KNEECTL_FIELD(loop.controller.safety.max_current_mA), "mA",      fallback(100.0),                                open_closed(0, 130),       "cap on the stimulation current; research stimulators stop at 130 mA (docs/safety.md)"),
-  number("controller.safety.max_torque_Nm",           KNEECTL_FIELD(loop.controller.safety.max_torque_Nm), "N m",       fallback(40.0),                                 gt(0),                     "cap on |motor torque|"),
-  number("controller.safety.max_torque_rate_Nm_s",    KNEECTL_FIELD(max_torque_rate_Nm_s),                 "N m/s",     off(),                                          gt(0),                     "slew limit on the motor torque; absent: none"),
-  angle ("controller.safety.theta_min_deg",           KNEECTL_FIELD(loop.controller.safety.theta_min_rad), "deg",       fallback(-20.0),                                any(),                     "range of motion, flexion end: no command pushes further down"),
-  angle ("controller.safety.theta_max_deg",           KNEECTL_FIELD(loop.controller.safety.theta_max_rad), "deg",       fallback(90.0),                                 any(),                     "range of motion, extension end (90 = straight leg): no command pushes further up"),
-  angle ("controller.safety.theta_margin_deg",        KNEECTL_FIELD(loop.controller.safety.theta_margin_rad), "deg",    fallback(5.0),                                  ge(0),                     "a measured angle this far past the range is a fault"),
-  angle ("controller.safety.max_speed_deg_s",         KNEECTL_FIELD(loop.controller.safety.max_speed_rad_s), "deg/s",   fallback(200.0),                                gt(0),                     "knee speed from successive samples above this is a fault"),
-  angle ("controller.safety.max_step_deg",            KNEECTL_FIELD(loop.controller.safety.max_step_rad),  "deg",       fallback(10.0),                                 gt(0),                     "a sample this far from the last, per elapsed tick, is a sensor fault"),
-  count ("controller.safety.max_repeated_samples",    KNEECTL_FIELD(loop.controller.safety.max_repeated_samples),       fallback(5),                                    closed(0, 4294967295.0),   "ticks a sample counter may repeat before it is a fault"),
-  count ("controller.safety.max_missing_samples",     KNEECTL_FIELD(loop.controller.safety.max_missing_samples),        fallback(5),                                    closed(0, 4294967295.0),   "samples a counter may skip at once before it is a fault"),
+  number("controller.safety.max_torque_Nm",           KNEECTL_FIELD(loop.controller.safety.max_torque_Nm), "N m",       fallback(40.0),                                 open_closed(0, 200),       "cap on |motor torque|; at most 200 N m, above any knee orthosis motor's peak"),
+  number("controller.safety.max_torque_rate_Nm_s",    KNEECTL_FIELD(max_torque_rate_Nm_s),                 "N m/s",     off(),                                          open_closed(0, 100000),    "slew limit on the motor torque; absent: none; at most 100000 (1000 N m per 10 ms tick is no limit: leave it out)"),
+  angle ("controller.safety.theta_min_deg",           KNEECTL_FIELD(loop.controller.safety.theta_min_rad), "deg",       fallback(-20.0),                                closed(-30, 180),          "range of motion, flexion end: no command pushes further down; within [-30, 180] deg, the knee's anatomical span with room"),
+  angle ("controller.safety.theta_max_deg",           KNEECTL_FIELD(loop.controller.safety.theta_max_rad), "deg",       fallback(90.0),                                 closed(-30, 180),          "range of motion, extension end (90 = straight leg): no command pushes further up; within [-30, 180] deg and > theta_min_deg"),
+  angle ("controller.safety.theta_margin_deg",        KNEECTL_FIELD(loop.controller.safety.theta_margin_rad), "deg",    fallback(5.0),                                  closed(0, 30),             "a measured angle this far past the range is a fault; at most 30 deg, wider is no range check"),
+  angle ("controller.safety.max_speed_deg_s",         KNEECTL_FIELD(loop.controller.safety.max_speed_rad_s), "deg/s",   fallback(200.0),                                open_closed(0, 2000),      "knee speed from successive samples above this is a fault; at most 2000 deg/s, twice the fastest knee motion"),
+  angle ("controller.safety.max_step_deg",            KNEECTL_FIELD(loop.controller.safety.max_step_rad),  "deg",       fallback(10.0),                                 open_closed(0, 90),        "a sample this far from the last, per elapsed tick, is a sensor fault; at most 90 deg, a quarter turn in a tick is only a glitch"),
+  count ("controller.safety.max_repeated_samples",    KNEECTL_FIELD(loop.controller.safety.max_repeated_samples),       fallback(5),                                    closed(0, 100),            "ticks a sample counter may repeat before it is a fault; at most 100 (1 s at 100 Hz) so a frozen sensor always ends in a fault"),
+  count ("controller.safety.max_missing_samples",     KNEECTL_FIELD(loop.controller.safety.max_missing_samples),        fallback(5),                                    closed(0, 100),            "samples a counter may skip at once before it is a fault; at most 100"),
   count ("controller.safety.max_missed_ticks",        KNEECTL_FIELD(loop.controller.safety.max_missed_ticks),           fallback(5),                                    closed(0, 100),            "ticks the caller may miss in a row before it is a fault"),
-  number("controller.safety.fault_damping_Nm_s_rad",  KNEECTL_FIELD(loop.controller.safety.fault_damping_Nm_s_rad), "N m s/rad", fallback(0.0),                           ge(0),                     "damping torque -b*speed while faulted, capped at max_torque_Nm; 0: no torque"),
+  number("controller.safety.fault_damping_Nm_s_rad",  KNEECTL_FIELD(loop.controller.safety.fault_damping_Nm_s_rad), "N m s/rad", fallback(0.0),                           ge(0),                     "damping torque -b*speed while faulted, capped at max_torque_Nm and cut at the range ends; 0: no torque; at most 0.343 x controller.model inertia x rate_hz (26.4 for the paper knee at 100 Hz): above it the damper overshoots and, past 2 x, drives the knee (docs/safety.md)"),
   choice("controller.handover.type",                 KNEECTL_FIELD(loop.controller.handover.type),        kHandoverTypes, fallback("instant"),                                                       "motor/FES hand-over: instant (paper) or blend (pre-activation, bumpless start, fade; docs/model.md 10)"),
   number("controller.handover.preactivate_s",         KNEECTL_FIELD(loop.controller.handover.preactivate_s), "s",        fallback(0.0),                                  closed(0, 60),             "blend: FES starts this long before a stage boundary that ends a motor phase"),
   number("controller.handover.fade_s",                KNEECTL_FIELD(loop.controller.handover.fade_s),      "s",         fallback(0.0),                                  closed(0, 60),             "blend: the outgoing actuator fades to 0 over this window after the switch"),
@@ -794,6 +794,12 @@ class Loader {
       if (!(n > last_ticks)) bad("expected times increasing from row to row, got " + in_quotes(row));
       if (last_ticks >= 0 && n - last_ticks > kMaxSegmentTicks)
         bad("expected at most 2^24 ticks between two points, got " + in_quotes(row));
+      const double theta_min_deg = s.loop.controller.safety.theta_min_rad / kRadPerDeg;
+      const double theta_max_deg = s.loop.controller.safety.theta_max_rad / kRadPerDeg;
+      if (!(deg * kRadPerDeg >= s.loop.controller.safety.theta_min_rad &&
+            deg * kRadPerDeg <= s.loop.controller.safety.theta_max_rad))
+        bad("expected an angle inside the range of motion [" + number_text(theta_min_deg) + ", " +
+            number_text(theta_max_deg) + "] deg (controller.safety.theta_min_deg, theta_max_deg), got " + in_quotes(row));
       table->tick[table->count] = static_cast<std::uint64_t>(n);
       table->angle_rad[table->count] = deg * kRadPerDeg;
       ++table->count;
@@ -802,6 +808,31 @@ class Loader {
     if (table->count == 0) fail_at(key, v, file + ": no points; expected t_s,angle_deg lines");
     s.reference_table = table;
     s.loop.controller.reference.table = s.reference_table.get();
+  }
+
+  // A reference outside the range of motion holds the knee in the range cut
+  // for good (issue 20), so it is refused, named by the key that sets it
+  // (ControllerConfig::reference_in_range() is the core's backstop; tables
+  // are checked point by point in read_table()).
+  void check_reference_in_range(const ControllerConfig<double>& c) const {
+    const double lo = c.safety.theta_min_rad, hi = c.safety.theta_max_rad;
+    const auto inside = [lo, hi](double x) { return x >= lo && x <= hi; };
+    const std::string range = "inside the range of motion, controller.safety.theta_min_deg to theta_max_deg";
+    switch (c.reference.type) {
+      case ReferenceType::ramp_hold:
+      case ReferenceType::ramp:
+        require_range(inside(0.0), "controller.safety.theta_min_deg",
+                      "a range of motion that holds the reference's start at 0 deg (theta_min_deg <= 0 <= theta_max_deg)");
+        require_range(inside(c.reference.target_rad), "controller.reference.target_deg", "a target " + range);
+        break;
+      case ReferenceType::sine: {
+        const double a = std::abs(c.reference.amplitude_rad);
+        require_range(inside(c.reference.offset_rad - a) && inside(c.reference.offset_rad + a),
+                      "controller.reference.amplitude_deg", "offset_deg +- amplitude_deg " + range);
+        break;
+      }
+      case ReferenceType::table: break;
+    }
   }
 
   // A core validate() result, its field named relative to `section`.
@@ -1081,6 +1112,7 @@ Scenario Loader::build() {
   check(c.safety.validate(), "controller.safety");
   require_range(c.safety.max_current_mA >= c.stimulator.threshold_current_mA, "controller.safety.max_current_mA",
                 "a current >= plant.stimulator.threshold_current_mA");
+  check_reference_in_range(c);
   // The core's own precondition of HybridController, kept as a backstop.
   if (const ParamError e = c.validate(); !e.ok()) {
     // The controller-level rules, named by the key that sets them.

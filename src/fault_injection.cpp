@@ -44,7 +44,9 @@ SensorSample<double> FaultInjector::sense(std::uint64_t tick, const PlantState<d
 
   SensorSample<double> s{};
   s.has_sequence = true;
-  s.sequence = sequence_++;
+  // The sensor samples once a tick whether or not the controller runs, so
+  // its counter is the tick's: over missed ticks it advances with them.
+  s.sequence = static_cast<std::uint32_t>(tick);
   double theta_rad = x[state_index::theta];
   if (have_last_ && c_.stuck_from_tick && tick >= *c_.stuck_from_tick) {
     theta_rad = last_.theta_rad;  // stuck: the value holds, the counter does not

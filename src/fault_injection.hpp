@@ -52,7 +52,6 @@ class FaultInjector {
   std::optional<double> spare_normal_;  // Box–Muller gives two at a time
   SensorSample<double> last_{};         // the last sample handed out
   bool have_last_ = false;
-  std::uint32_t sequence_ = 0;
   std::vector<double> u_delay_line_;  // the last fes_delay_ticks commands, oldest first out
   std::size_t delay_head_ = 0;
 };

@@ -17,6 +17,11 @@ using Controller = kneectl::HybridController<float>;
 using Config = kneectl::ControllerConfig<float>;
 
 constexpr std::uint32_t initialized_magic = 0x4B4E4545u;  // "KNEE"
+// A controller that is not initialised but remembers a latched fault (a
+// failed re-init of a faulted controller): this value's top 24 bits, the
+// cause in the low byte. The next successful init starts latched with it.
+constexpr std::uint32_t remembered_fault_magic = 0x4B4E4600u;  // "KNF"
+constexpr std::uint32_t remembered_fault_mask = 0xFFFFFF00u;
 
 // ---- storage ----------------------------------------------------------------
 // kneectl_controller's size is ABI: the controller may grow inside it without
@@ -156,6 +161,7 @@ static_assert(KNEECTL_STATUS_TORQUE_RATE_LIMITED == st::torque_rate_limited);
 static_assert(KNEECTL_STATUS_RANGE_LIMITED == st::range_limited);
 static_assert(KNEECTL_STATUS_SAMPLE_REPEATED == st::sample_repeated);
 static_assert(KNEECTL_STATUS_TICKS_MISSED == st::ticks_missed);
+static_assert(KNEECTL_STATUS_HANDOVER == st::handover);
 using kneectl::FaultCause;
 constexpr int code(FaultCause f) noexcept { return static_cast<int>(f); }
 static_assert(KNEECTL_FAULT_NONE == code(FaultCause::none));
@@ -169,6 +175,8 @@ static_assert(KNEECTL_FAULT_THETA_OUT_OF_RANGE == code(FaultCause::theta_out_of_
 static_assert(KNEECTL_FAULT_SPEED_LIMIT == code(FaultCause::speed_limit));
 static_assert(KNEECTL_FAULT_OUTPUT_NOT_FINITE == code(FaultCause::output_not_finite));
 static_assert(KNEECTL_FAULT_ESTIMATE_NOT_FINITE == code(FaultCause::estimate_not_finite));
+static_assert(KNEECTL_FAULT_SAMPLE_INCONSISTENT == code(FaultCause::sample_inconsistent));
+static_assert(KNEECTL_FAULT_INVALID_CALL == code(FaultCause::invalid_call));
 static_assert(KNEECTL_MODE_MOTOR == static_cast<int>(kneectl::Mode::motor));
 static_assert(KNEECTL_MODE_FES == static_cast<int>(kneectl::Mode::fes));
 static_assert(KNEECTL_REFERENCE_RAMP_HOLD == static_cast<int>(kneectl::ReferenceType::ramp_hold));
@@ -290,7 +298,12 @@ constexpr const char* c_paths[] = {
     "safety.theta_margin_rad",
     "safety.max_speed_rad_s",
     "safety.max_step_rad",
+    "safety.max_repeated_samples",
+    "safety.max_missing_samples",
     "safety.max_missed_ticks",
+    // ControllerConfig's own cross-checks, named by their full path.
+    "reference.target_rad",
+    "reference.amplitude_rad",
     "safety.fault_damping_Nm_s_rad",
 };
 
@@ -329,10 +342,10 @@ constexpr bool is_path(const char* path, const char* section, const char* core) 
   return same_text(path, core);
 }
 
-// The core checks "output_min <= output_max" (and, for FES, both within
-// [0, 1]) under output_min's name; name output_max when it is the culprit.
+// The core checks "output_min <= 0 and < output_max" (and, for FES, both
+// within [0, 1]) under output_min's name; name output_max when it is the culprit.
 const char* refine_pid_limit(const char* core, const kneectl::PidConfig<float>& pid, bool fes_range) noexcept {
-  const bool min_fine = fes_range ? pid.output_min >= 0.0f : pid.output_min == pid.output_min;  // not NaN
+  const bool min_fine = fes_range ? pid.output_min >= 0.0f : pid.output_min <= 0.0f;  // false for NaN
   return min_fine ? (fes_range ? "fes_pid.output_max" : "output_max") : core;
 }
 
@@ -436,18 +449,55 @@ void to_c(const kneectl::Command<float>& c, kneectl_command& command) noexcept {
   command.fault = static_cast<std::uint32_t>(c.fault);
 }
 
+// ---- the latch across re-init and reset (issue 20) --------------------------------
+// The fault latched in ctrl, or remembered by it after a failed re-init.
+// Storage that never held a controller (initialized not one of the magics)
+// has none.
+FaultCause held_fault(const kneectl_controller* ctrl) noexcept {
+  if (initialized(ctrl)) return controller_of(ctrl)->fault();
+  if ((ctrl->initialized & remembered_fault_mask) == remembered_fault_magic)
+    return static_cast<FaultCause>(ctrl->initialized & ~remembered_fault_mask);
+  return FaultCause::none;
+}
+
+// ctrl is not initialised from here on, but keeps `held` for the next init.
+void forget_controller(kneectl_controller* ctrl, FaultCause held) noexcept {
+  ctrl->initialized = held == FaultCause::none ? 0u : remembered_fault_magic | static_cast<std::uint32_t>(held);
+}
+
+// Constructs the controller in ctrl; a fault the storage held stays latched.
+kneectl_error construct(kneectl_controller* ctrl, const Config& c, FaultCause held) noexcept {
+  Controller* controller = ::new (static_cast<void*>(ctrl->storage.bytes)) Controller(c);
+  if (held != FaultCause::none) controller->latch_fault(held);  // at tick 0
+  ctrl->initialized = initialized_magic;
+  return KNEECTL_OK;
+}
+
 // kneectl_init() and kneectl_init_estimator().
 kneectl_error init_controller(kneectl_controller* ctrl, const kneectl_params* params, bool estimator) {
-  if (ctrl == nullptr || params == nullptr) return KNEECTL_ERROR_NULL;
-  ctrl->initialized = 0;
+  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
+  const FaultCause held = held_fault(ctrl);
+  forget_controller(ctrl, held);
+  if (params == nullptr) return KNEECTL_ERROR_NULL;
   Config c{};
   c.estimator.enabled = estimator;  // validated with the rest; its defaults are valid
   const kneectl::ParamError e = to_config(*params, c);
   if (!e.ok()) return error_code(e);
   if (estimator) c.model.muscle.dynamics = c.observer;  // the C API's one muscle model
-  ::new (static_cast<void*>(ctrl->storage.bytes)) Controller(c);
-  ctrl->initialized = initialized_magic;
-  return KNEECTL_OK;
+  return construct(ctrl, c, held);
+}
+
+// What an error return writes into the caller's command: the safe state,
+// 0 mA and 0 N·m, with the latched cause (or invalid_call when none is).
+void write_safe_command(const kneectl_controller* ctrl, kneectl_command* command) noexcept {
+  if (command == nullptr) return;
+  FaultCause cause = ctrl != nullptr ? held_fault(ctrl) : FaultCause::none;
+  if (cause == FaultCause::none) cause = FaultCause::invalid_call;
+  *command = kneectl_command{};
+  command->tick = ctrl != nullptr && initialized(ctrl) ? controller_of(ctrl)->state().tick : 0u;
+  command->fatigue_estimate = ctrl != nullptr && initialized(ctrl) ? controller_of(ctrl)->fatigue_estimate() : 0.0f;
+  command->status = KNEECTL_STATUS_FAULT;
+  command->fault = static_cast<std::uint32_t>(cause);
 }
 
 // ---- kneectl_options --------------------------------------------------------------
@@ -587,14 +637,14 @@ kneectl_error kneectl_validate_options(const kneectl_params* params, const kneec
 
 kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_params* params,
                                         const kneectl_options* options) {
-  if (ctrl == nullptr || params == nullptr || options == nullptr) return KNEECTL_ERROR_NULL;
-  ctrl->initialized = 0;
+  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
+  const FaultCause held = held_fault(ctrl);
+  forget_controller(ctrl, held);
+  if (params == nullptr || options == nullptr) return KNEECTL_ERROR_NULL;
   Config c{};
   const kneectl::ParamError e = to_config(*params, *options, c);
   if (!e.ok()) return same_text(e.field, "options.struct_size") ? KNEECTL_ERROR_STRUCT_SIZE : error_code(e);
-  ::new (static_cast<void*>(ctrl->storage.bytes)) Controller(c);
-  ctrl->initialized = initialized_magic;
-  return KNEECTL_OK;
+  return construct(ctrl, c, held);
 }
 
 uint32_t kneectl_api_version(void) { return KNEECTL_API_VERSION; }
@@ -658,20 +708,48 @@ kneectl_error kneectl_fatigue_std(const kneectl_controller* ctrl, float* std_dev
 kneectl_error kneectl_reset(kneectl_controller* ctrl) {
   if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
   if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
-  controller_of(ctrl)->reset();
+  controller_of(ctrl)->reset();  // keeps a latched fault
+  return KNEECTL_OK;
+}
+
+kneectl_error kneectl_power_on_reset(kneectl_controller* ctrl) {
+  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) {
+    forget_controller(ctrl, FaultCause::none);
+    return KNEECTL_OK;
+  }
+  controller_of(ctrl)->power_on_reset();
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_tick_sample(kneectl_controller* ctrl, const kneectl_sample* sample, kneectl_command* command) {
-  if (ctrl == nullptr || sample == nullptr || command == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (ctrl == nullptr || command == nullptr) {
+    write_safe_command(ctrl, command);
+    return KNEECTL_ERROR_NULL;
+  }
+  if (!initialized(ctrl)) {
+    write_safe_command(ctrl, command);
+    return KNEECTL_ERROR_NOT_INITIALIZED;
+  }
+  if (sample == nullptr) {
+    // No sample is no measurement: the controller latches, as it would on a NaN.
+    controller_of(ctrl)->latch_fault(FaultCause::invalid_call);
+    write_safe_command(ctrl, command);
+    return KNEECTL_ERROR_NULL;
+  }
   to_c(controller_of(ctrl)->tick(from_c(*sample)), *command);
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_tick(kneectl_controller* ctrl, float theta_rad, kneectl_command* command) {
-  if (ctrl == nullptr || command == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (ctrl == nullptr || command == nullptr) {
+    write_safe_command(ctrl, command);
+    return KNEECTL_ERROR_NULL;
+  }
+  if (!initialized(ctrl)) {
+    write_safe_command(ctrl, command);
+    return KNEECTL_ERROR_NOT_INITIALIZED;
+  }
   to_c(controller_of(ctrl)->tick(theta_rad), *command);
   return KNEECTL_OK;
 }

@@ -110,7 +110,7 @@ class ClosedLoop {
   // them; the next tick reports the missed ticks to the controller.
   template <typename Stepper, typename Sink, typename Path>
   RunResult run(Stepper& stepper, Sink&& sink, Path& path) noexcept {
-    controller_.reset();
+    controller_.power_on_reset();  // a new run
     PlantState<Scalar> x = config_.initial_state;
     const Scalar dt_s = Scalar(1) / config_.controller.rate_hz;
     RunResult result{};

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 
@@ -24,6 +25,10 @@ namespace kneectl {
 
 // Bounds that keep one tick's work finite and its arithmetic in range.
 inline constexpr double kMaxRate_hz = 10000.0;
+// Below 20 Hz one tick of stimulation carries the knee far past the range
+// before the next check (issue 20: 38 mA for 1 s took it from 4° to 98.8°);
+// 20 Hz is 50 ms, the order of the muscle's activation time constant.
+inline constexpr double kMinRate_hz = 20.0;
 inline constexpr std::uint32_t kMaxObserverSubsteps = 1'000'000;
 
 template <typename Scalar>
@@ -49,8 +54,10 @@ struct ControllerConfig {
   // μ̂ (and strength) replace the observer's everywhere the controller uses them.
   FatigueEstimatorConfig<Scalar> estimator{};
 
+  [[nodiscard]] constexpr ParamError reference_in_range() const noexcept;
+
   [[nodiscard]] constexpr ParamError validate() const noexcept {
-    if (!detail::positive_finite(rate_hz)) return {"rate_hz", "a finite number > 0"};
+    if (!(detail::finite(rate_hz) && rate_hz >= Scalar(kMinRate_hz))) return {"rate_hz", "a rate in [20, 10000] Hz"};
     if (ParamError e = reference.validate(); !e.ok()) return e;
     if (ParamError e = motor_pid.validate(); !e.ok()) return e;
     if (ParamError e = fes_pid.validate(); !e.ok()) return e;
@@ -58,7 +65,7 @@ struct ControllerConfig {
       return {"fes_pid.output_min", "FES output limits within [0, 1]"};
     if (ParamError e = scheduler.validate(); !e.ok()) return e;
     if (ParamError e = observer.validate(); !e.ok()) return e;
-    if (!(rate_hz <= Scalar(kMaxRate_hz))) return {"rate_hz", "a rate in (0, 10000] Hz"};
+    if (!(rate_hz <= Scalar(kMaxRate_hz))) return {"rate_hz", "a rate in [20, 10000] Hz"};
     if (observer_substeps == 0 || observer_substeps > kMaxObserverSubsteps)
       return {"substeps", "an integer in [1, 1000000]"};
     // The observer's RK4 must be stable, or μ̂ goes NaN (a fault, but one a
@@ -87,9 +94,52 @@ struct ControllerConfig {
     // Below the threshold eq 4 cannot produce any current under the cap.
     if (!(safety.max_current_mA >= stimulator.threshold_current_mA))
       return {"max_current_mA", "a current >= the stimulator's threshold_current_mA"};
+    // The safe state's damper must not drive the knee (kMaxFaultDampingPerInertiaRate);
+    // an unusable model inertia refuses any damping.
+    if (safety.fault_damping_Nm_s_rad > Scalar(0) &&
+        !(safety.fault_damping_Nm_s_rad <=
+          Scalar(kMaxFaultDampingPerInertiaRate) * model.shank.inertia_kgm2 * rate_hz))
+      return {"safety.fault_damping_Nm_s_rad", "at most 0.343 x model inertia x rate_hz (docs/safety.md)"};
+    // A reference outside the range of motion drives the knee into the cut for good.
+    if (ParamError e = reference_in_range(); !e.ok()) return e;
     return {};
   }
 };
+
+// The range-of-motion check on the reference: the lowest and highest angle it
+// can ask for must lie in [theta_min, theta_max]. ramp_hold and ramp go from
+// 0 to the target, a sine spans offset ± amplitude, a table its points. One
+// comparison and one message per type (firmware flash).
+template <typename Scalar>
+[[nodiscard]] constexpr ParamError ControllerConfig<Scalar>::reference_in_range() const noexcept {
+  Scalar lo = Scalar(0), hi = Scalar(0);
+  const char* field = "reference.target_rad";
+  switch (reference.type) {
+    case ReferenceType::ramp_hold:
+    case ReferenceType::ramp:
+      lo = std::min(Scalar(0), reference.target_rad);
+      hi = std::max(Scalar(0), reference.target_rad);
+      break;
+    case ReferenceType::sine: {
+      const Scalar a = reference.amplitude_rad < Scalar(0) ? -reference.amplitude_rad : reference.amplitude_rad;
+      lo = reference.offset_rad - a;
+      hi = reference.offset_rad + a;
+      field = "reference.amplitude_rad";
+      break;
+    }
+    case ReferenceType::table:
+      if (reference.table == nullptr) return {};  // reference.validate() refuses it
+      lo = hi = reference.table->angle_rad[0];
+      for (std::size_t i = 1; i < reference.table->count; ++i) {
+        lo = std::min(lo, reference.table->angle_rad[i]);
+        hi = std::max(hi, reference.table->angle_rad[i]);
+      }
+      field = "table_file";
+      break;
+  }
+  if (!(lo >= safety.theta_min_rad && hi <= safety.theta_max_rad)) return {field, "a reference inside [theta_min, theta_max]"};
+  return {};
+}
 
 // Bits of Command::status (the supervisor's bits 4–10 are in safety_supervisor.hpp).
 namespace status {
@@ -149,14 +199,25 @@ class HybridController {
         fes_pid_(config.fes_pid),
         observer_(config.observer, dt_s_, config.observer_substeps),
         estimator_(config.model, config.estimator, dt_s_, config.observer_substeps) {
-    reset();
+    power_on_reset();
   }
 
   [[nodiscard]] const ControllerConfig<Scalar>& config() const noexcept { return config_; }
   [[nodiscard]] const ControllerState<Scalar>& state() const noexcept { return state_; }
   void restore(const ControllerState<Scalar>& state) noexcept { state_ = state; }
 
+  // Back to tick 0 with the same configuration. A latched fault survives
+  // (issue 20): only clear_fault() on a valid sample, or power_on_reset(),
+  // ends it; its tick becomes 0, the restart's.
   void reset() noexcept {
+    const FaultCause latched = state_.safety.fault;
+    power_on_reset();
+    SafetySupervisor<Scalar>::latch(state_.safety, latched, 0);
+  }
+
+  // reset() that also forgets a latched fault: what construction does. For
+  // power-on, or a new simulated run; not for a controller a person depends on.
+  void power_on_reset() noexcept {
     state_ = ControllerState<Scalar>{};
     state_.mode = scheduler().initial_mode();
     estimator_.reset(state_.estimator);
@@ -181,7 +242,12 @@ class HybridController {
   [[nodiscard]] FaultCause fault() const noexcept { return state_.safety.fault; }
 
   // Latches FaultCause::emergency_stop now; the next tick already commands the safe state.
-  void emergency_stop() noexcept { SafetySupervisor<Scalar>::latch(state_.safety, FaultCause::emergency_stop, state_.tick); }
+  void emergency_stop() noexcept { latch_fault(FaultCause::emergency_stop); }
+
+  // Latches `cause` now, unless a fault is latched already (the first cause
+  // wins); the next tick commands the safe state. For callers that find a
+  // fault outside the tick (the C API's invalid calls, a latch carried over a re-init).
+  void latch_fault(FaultCause cause) noexcept { SafetySupervisor<Scalar>::latch(state_.safety, cause, state_.tick); }
 
   // Leaves the fault state if `sample` is valid (finite, within the range
   // plus margin, stop released); returns none on success, else what blocks
@@ -261,13 +327,15 @@ class HybridController {
     Command<Scalar> cmd{};
     cmd.tick = state_.tick;
 
-    // 1. reference and error; the supervisor looks at the sample first
-    const Scalar theta_rad = sample.theta_rad;
-    cmd.reference_rad = reference_now();  // t_k = k / rate (spec §1)
-    cmd.error_rad = cmd.reference_rad - theta_rad;
-    const bool measurement_ok = std::isfinite(theta_rad);
+    // 1. the supervisor looks at the sample first; then reference and error.
+    //    A finite sample's θ is the last fresh one: a repeated counter's own
+    //    θ never reaches a loop (the supervisor faults it if it differs).
+    const bool measurement_ok = std::isfinite(sample.theta_rad);
     if (!measurement_ok) cmd.status |= status::measurement_not_finite;
     cmd.status |= supervisor.check_sample(state_.safety, sample, state_.tick);
+    const Scalar theta_rad = measurement_ok ? state_.safety.last_theta_rad : sample.theta_rad;
+    cmd.reference_rad = reference_now();  // t_k = k / rate (spec §1)
+    cmd.error_rad = cmd.reference_rad - theta_rad;
     if (config_.estimator.enabled) {
       // μ̂ at t_k with θ_k taken in, unless a fault is latched (a sample the
       // supervisor faults, a spike or a stale counter, must not reach the

@@ -86,7 +86,11 @@ enum {
   KNEECTL_FAULT_THETA_OUT_OF_RANGE = 7,     /* θ beyond [theta_min, theta_max] by more than the margin */
   KNEECTL_FAULT_SPEED_LIMIT = 8,            /* |θ̇| above max_speed_rad_s */
   KNEECTL_FAULT_OUTPUT_NOT_FINITE = 9,      /* a PID produced NaN or ±inf */
-  KNEECTL_FAULT_ESTIMATE_NOT_FINITE = 10    /* the fatigue model went NaN or ±inf */
+  KNEECTL_FAULT_ESTIMATE_NOT_FINITE = 10,   /* the fatigue model went NaN or ±inf */
+  KNEECTL_FAULT_SAMPLE_INCONSISTENT = 11,   /* a repeated sequence with a changed θ, a sequence that
+                                               vanished, or more missed ticks than the sequence advanced */
+  KNEECTL_FAULT_INVALID_CALL = 12           /* a call failed (NULL sample, not initialised): the command
+                                               it wrote is the safe state */
 };
 
 /* Bits of kneectl_command.status. */
@@ -101,6 +105,7 @@ enum {
 #define KNEECTL_STATUS_RANGE_LIMITED (1u << 8)          /* a command driving past the range was cut */
 #define KNEECTL_STATUS_SAMPLE_REPEATED (1u << 9)        /* the sample sequence did not advance */
 #define KNEECTL_STATUS_TICKS_MISSED (1u << 10)          /* the caller reported missed ticks */
+#define KNEECTL_STATUS_HANDOVER (1u << 11)              /* a blend drives both actuators */
 
 typedef struct kneectl_reference_params {
   uint32_t type;           /* KNEECTL_REFERENCE_* */
@@ -287,15 +292,33 @@ void kneectl_default_params(kneectl_params* params);
 kneectl_error kneectl_validate_params(const kneectl_params* params, const char** field, const char** expected);
 
 /* Validates params and constructs the controller in ctrl at tick 0. On error
- * ctrl is left not initialised. */
+ * ctrl is left not initialised.
+ * The latch survives a re-init: if ctrl held a latched fault (or remembers
+ * one from a failed re-init), the new controller starts with that fault
+ * latched, and only kneectl_clear_fault() on a valid sample, or
+ * kneectl_power_on_reset(), ends it. Storage that never held a controller
+ * (zeroed, as a static is at power-on) starts unlatched. */
 kneectl_error kneectl_init(kneectl_controller* ctrl, const kneectl_params* params);
 
-/* Back to tick 0 with the same params (integrators, latch, observer, fault
- * cleared). */
+/* Back to tick 0 with the same params: integrators, observer and scheduler
+ * restart. A latched fault is kept (its tick becomes 0): a reset is not a
+ * way around kneectl_clear_fault(). */
 kneectl_error kneectl_reset(kneectl_controller* ctrl);
 
+/* POWER-ON ONLY: kneectl_reset() that also forgets a latched fault, or, on
+ * a controller that is not initialised, the fault a failed re-init left
+ * remembered, so that the next kneectl_init() starts unlatched. Call it at
+ * power-on or after a person has checked the patient and the hardware; never
+ * as a way to resume after a fault (that is kneectl_clear_fault()). */
+kneectl_error kneectl_power_on_reset(kneectl_controller* ctrl);
+
 /* One control period: the full sample in, commands out. A fault found in the
- * sample already gives the safe outputs in this command. */
+ * sample already gives the safe outputs in this command.
+ * Every error return (NULL pointer, not initialised) writes the safe command
+ * into a non-NULL command: 0 mA, 0 N·m, status KNEECTL_STATUS_FAULT, fault
+ * the latched cause or KNEECTL_FAULT_INVALID_CALL. A NULL sample on an
+ * initialised controller latches KNEECTL_FAULT_INVALID_CALL. The same holds
+ * for kneectl_tick(). */
 kneectl_error kneectl_tick_sample(kneectl_controller* ctrl, const kneectl_sample* sample,
                                   kneectl_command* command);
 
@@ -327,7 +350,7 @@ kneectl_error kneectl_fatigue_estimate(const kneectl_controller* ctrl, float* mu
  * KNEECTL_ERROR_OUT_OF_RANGE and nothing changes. */
 kneectl_error kneectl_seed_fatigue_estimate(kneectl_controller* ctrl, float mu, float activation);
 
-/* Like kneectl_init(), but μ̂ comes from the fatigue estimator (issue 15;
+/* Like kneectl_init() (the latch survives it the same way), but μ̂ comes from the fatigue estimator (issue 15;
  * knee_sim's controller.fatigue_source: estimator) instead of the open-loop
  * observer: a Kalman filter on the paper's patient model, with
  * params->observer's muscle time constants, corrected every tick by the
@@ -350,7 +373,8 @@ kneectl_error kneectl_validate_options(const kneectl_params* params, const kneec
                                        const char** field, const char** expected);
 
 /* kneectl_init() with options; kneectl_init(ctrl, p) is
- * kneectl_init_with_options(ctrl, p, &defaults). */
+ * kneectl_init_with_options(ctrl, p, &defaults). A latched fault survives
+ * it as it survives kneectl_init(). */
 kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_params* params,
                                         const kneectl_options* options);
 

@@ -84,7 +84,11 @@ struct PidConfig {
     if (!detail::finite(gains.kp)) return {"kp", "a finite number"};
     if (!detail::finite(gains.ki)) return {"ki", "a finite number"};
     if (!detail::finite(gains.kd)) return {"kd", "a finite number"};
-    if (!(output_min <= output_max)) return {"output_min", "output_min <= output_max"};
+    // The limits must hold 0 ("nothing"), or the loop pushes even at zero
+    // error (issue 20: FES output_min 0.9 stimulated at 55.8 mA with the knee
+    // 20° above target), and must leave the loop some room.
+    if (!(output_min <= Scalar(0) && output_min < output_max)) return {"output_min", "output_min <= 0 and < output_max"};
+    if (!(output_max >= Scalar(0))) return {"output_max", "output_max >= 0 and > output_min"};
     if (anti_windup != AntiWindup::none && anti_windup != AntiWindup::conditional_integration &&
         anti_windup != AntiWindup::back_calculation)
       return {"anti_windup", "none, conditional_integration or back_calculation"};
@@ -251,12 +255,22 @@ class Pid {
 
     Scalar integral = limit_integral(previous + error_rad * dt_s, previous);
     if (c_.anti_windup == AntiWindup::conditional_integration) {
-      // Skip this tick's increment when, with it, the output would be beyond a
-      // limit and the increment pushes further that way.
+      // When, with this tick's increment, the output would be beyond a limit
+      // and the increment pushes further that way, take only the part of it
+      // that brings the output to the limit (none if the output is there
+      // already): the output reaches its limit exactly instead of stopping
+      // short of it (docs/pid.md). push ≠ 0 implies ki ≠ 0.
       const Scalar push = g.ki * error_rad;
       const Scalar with_increment = t.proportional + g.ki * integral + t.derivative;
-      if ((with_increment > hi && push > Scalar(0)) || (with_increment < lo && push < Scalar(0)))
-        integral = limit_integral(previous, previous);
+      const Scalar without_increment = t.proportional + g.ki * previous + t.derivative;
+      const bool over_hi = with_increment > hi && push > Scalar(0);
+      const bool under_lo = with_increment < lo && push < Scalar(0);
+      if (over_hi || under_lo) {
+        const Scalar limit = over_hi ? hi : lo;
+        const bool at_limit = over_hi ? without_increment >= hi : without_increment <= lo;
+        integral = at_limit ? previous : (limit - t.proportional - t.derivative) / g.ki;
+        integral = limit_integral(integral, previous);
+      }
     }
 
     t.integral = g.ki * integral;

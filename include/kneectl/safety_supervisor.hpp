@@ -43,7 +43,35 @@ enum class FaultCause : std::uint8_t {
   speed_limit = 8,             // |θ̇| from successive samples above max_speed_rad_s
   output_not_finite = 9,       // a PID produced NaN or ±inf
   estimate_not_finite = 10,    // the fatigue model's μ̂ became NaN or ±inf
+  // The sample contradicts itself or its source's history: a repeated counter
+  // with a changed θ, a counter that vanished after the source had sent one,
+  // or more missed ticks reported than the counter advanced.
+  sample_inconsistent = 11,
+  // A C API call failed (NULL sample, controller not initialised): the
+  // command it wrote is the safe state. The C layer latches it; the core never does.
+  invalid_call = 12,
 };
+
+// Plausibility bounds on the safety settings (docs/config.md gives each
+// reason). A setting past them validates as "no limit" in all but name, or
+// makes a sum such as θ_max + margin overflow; they are refused instead.
+inline constexpr double kMaxTorqueCap_Nm = 200.0;           // above any knee exoskeleton motor's peak
+inline constexpr double kMaxTorqueRateCap_Nm_s = 100000.0;  // 1,000 N·m per 10 ms tick: beyond that, write .inf (off)
+inline constexpr double kThetaLowest_deg = -30.0;           // the knee's hyperextension side, with room
+inline constexpr double kThetaHighest_deg = 180.0;          // full flexion of the knee, with room
+inline constexpr double kMaxThetaMargin_deg = 30.0;         // a fault margin wider than this is no range check
+inline constexpr double kMaxSpeedCap_deg_s = 2000.0;        // above the fastest knee motion (~1,000°/s in kicking)
+inline constexpr double kMaxStepCap_deg = 90.0;             // a quarter turn per tick is no motion, only a glitch
+inline constexpr std::uint32_t kMaxSampleCountLimit = 100;  // repeated or missing samples tolerated at once
+
+// The largest fault damping b a controller accepts (ControllerConfig::validate()):
+// b·dt/J ≤ 2(3 − 2√2) ≈ 0.343. The safe state's damper acts on the speed
+// from the last two samples, a tick late: on the inertia alone the speed
+// obeys v' = v − (a/2)(v_prev + v) with a = b·dt/J, whose roots are real
+// (no overshoot, so no sign flips) for a ≤ 2(3 − 2√2), and which is
+// unstable for a ≥ 2 (the ±cap oscillation of issue 20). At 100 Hz with the
+// paper's J = 0.769 kg·m² the bound is 26.4 N·m·s/rad. docs/safety.md.
+inline constexpr double kMaxFaultDampingPerInertiaRate = 0.34314575050761980;  // 2(3 − 2√2)
 
 template <typename Scalar>
 struct SafetyConfig {
@@ -64,26 +92,46 @@ struct SafetyConfig {
   std::uint32_t max_repeated_samples = 5;  // ticks a sample counter may repeat
   std::uint32_t max_missing_samples = 5;   // samples a counter may skip at once
   std::uint32_t max_missed_ticks = 5;      // ticks the caller may report missed at once
-  // Torque −b·θ̇ while faulted, bounded by max_torque_Nm; 0 = off (0 N·m).
+  // Torque −b·θ̇ while faulted, bounded by max_torque_Nm and cut at the range
+  // ends like any command; 0 = off (0 N·m). ControllerConfig::validate()
+  // bounds b by kMaxFaultDampingPerInertiaRate.
   Scalar fault_damping_Nm_s_rad = Scalar(0);
 
   // Field names as in the C API (kneectl_safety_params).
   [[nodiscard]] constexpr ParamError validate() const noexcept {
+    // constexpr: folded at compile time, so no double arithmetic reaches firmware.
+    constexpr Scalar lowest_rad = deg(kThetaLowest_deg), highest_rad = deg(kThetaHighest_deg);
+    constexpr Scalar margin_cap_rad = deg(kMaxThetaMargin_deg), speed_cap_rad_s = deg(kMaxSpeedCap_deg_s);
+    constexpr Scalar step_cap_rad = deg(kMaxStepCap_deg);
     if (!(detail::positive_finite(max_current_mA) && max_current_mA <= Scalar(kStimulatorHardLimit_mA)))
       return {"max_current_mA", "a number in (0, 130] mA"};
-    if (!detail::positive_finite(max_torque_Nm)) return {"max_torque_Nm", "a finite number > 0"};
-    if (!(max_torque_rate_Nm_s > Scalar(0))) return {"max_torque_rate_Nm_s", "a number > 0 (or unset for no limit)"};
-    if (!detail::finite(theta_min_rad)) return {"theta_min_rad", "a finite angle"};
-    if (!(detail::finite(theta_max_rad) && theta_max_rad > theta_min_rad))
-      return {"theta_max_rad", "a finite angle > theta_min"};
-    if (!(detail::finite(theta_margin_rad) && theta_margin_rad >= Scalar(0)))
-      return {"theta_margin_rad", "a finite angle >= 0"};
-    if (!detail::positive_finite(max_speed_rad_s)) return {"max_speed_rad_s", "a finite speed > 0"};
-    if (!detail::positive_finite(max_step_rad)) return {"max_step_rad", "a finite angle > 0"};
+    if (!(detail::positive_finite(max_torque_Nm) && max_torque_Nm <= Scalar(kMaxTorqueCap_Nm)))
+      return {"max_torque_Nm", "a number in (0, 200] N·m"};
+    if (!(max_torque_rate_Nm_s > Scalar(0) && (max_torque_rate_Nm_s <= Scalar(kMaxTorqueRateCap_Nm_s) ||
+                                               max_torque_rate_Nm_s == std::numeric_limits<Scalar>::infinity())))
+      return {"max_torque_rate_Nm_s", "a number in (0, 100000] N·m/s (or unset for no limit)"};
+    if (!(detail::finite(theta_min_rad) && theta_min_rad >= lowest_rad))
+      return {"theta_min_rad", "an angle in [-30, 180] deg"};
+    if (!(detail::finite(theta_max_rad) && theta_max_rad > theta_min_rad && theta_max_rad <= highest_rad))
+      return {"theta_max_rad", "an angle > theta_min, in [-30, 180] deg"};
+    if (!(detail::finite(theta_margin_rad) && theta_margin_rad >= Scalar(0) &&
+          theta_margin_rad <= margin_cap_rad))
+      return {"theta_margin_rad", "an angle in [0, 30] deg"};
+    if (!(detail::positive_finite(max_speed_rad_s) && max_speed_rad_s <= speed_cap_rad_s))
+      return {"max_speed_rad_s", "a speed in (0, 2000] deg/s"};
+    if (!(detail::positive_finite(max_step_rad) && max_step_rad <= step_cap_rad))
+      return {"max_step_rad", "an angle in (0, 90] deg"};
+    if (max_repeated_samples > kMaxSampleCountLimit) return {"max_repeated_samples", "an integer in [0, 100]"};
+    if (max_missing_samples > kMaxSampleCountLimit) return {"max_missing_samples", "an integer in [0, 100]"};
     if (max_missed_ticks > kMaxCatchUpTicks) return {"max_missed_ticks", "an integer in [0, 100]"};
     if (!(detail::finite(fault_damping_Nm_s_rad) && fault_damping_Nm_s_rad >= Scalar(0)))
       return {"fault_damping_Nm_s_rad", "a finite number >= 0"};
     return {};
+  }
+
+ private:
+  static constexpr Scalar deg(double degrees) noexcept {
+    return static_cast<Scalar>(degrees * std::numbers::pi / 180.0);
   }
 };
 
@@ -169,15 +217,29 @@ class SafetySupervisor {
 
     // Freshness: a counter that did not move is the old sample again.
     bool fresh = true;
+    // A source that has sent counters keeps sending them: a sample without
+    // one could be anything, so the counter checks cannot be dodged by
+    // toggling has_sequence.
+    if (s.sequence_known && !sample.has_sequence) latch(s, FaultCause::sample_inconsistent, tick);
     if (sample.has_sequence && s.sequence_known) {
       const std::uint32_t advance = sample.sequence - s.last_sequence;  // modulo 2^32
       if (advance == 0) {
         fresh = false;
         bits |= status::sample_repeated;
+        // The same counter is the same sample, bit for bit: a sensor that
+        // re-sends its last sample re-sends its value. A changed θ under an
+        // old counter is a glitch the jump and speed checks would not see
+        // (they look at fresh samples only), so it is a fault itself.
+        if (sample.theta_rad != s.last_theta_rad) latch(s, FaultCause::sample_inconsistent, tick);
         if (++s.repeated > c_.max_repeated_samples) latch(s, FaultCause::sample_repeated, tick);
       } else if (advance - 1u > c_.max_missing_samples) {
         latch(s, FaultCause::samples_missing, tick);
       }
+      // m missed ticks are m + 1 periods, over which a sensor sampling once a
+      // period advanced its counter m + 1 times. A smaller advance means the
+      // claim is false, and believing it would widen the jump and speed
+      // checks m + 1 times (issue 20: 1,146°/s unflagged).
+      if (sample.missed_ticks > 0 && advance < elapsed) latch(s, FaultCause::sample_inconsistent, tick);
     }
     // A speed is believed only while samples keep coming (fault damping uses it).
     if (!fresh) s.speed_known = false;
@@ -198,7 +260,7 @@ class SafetySupervisor {
       s.have_sample = true;
       s.last_theta_rad = sample.theta_rad;
       s.last_sequence = sample.sequence;
-      s.sequence_known = sample.has_sequence;
+      s.sequence_known = s.sequence_known || sample.has_sequence;
       s.ticks_since_sample = 0;
     }
 
@@ -280,10 +342,17 @@ class SafetySupervisor {
 
   // The outputs while faulted: no stimulation; no torque, or damping against
   // the last known speed when configured and the sensor is still believed.
+  // The damping torque is a command like any other: capped, and cut at the
+  // range ends where it would push further out (θ from the last fresh
+  // sample, which the trusted speed came with).
   SafeOutput<Scalar> safe_output(SafetyState<Scalar>& s) const noexcept {
     Scalar torque_Nm = Scalar(0);
-    if (c_.fault_damping_Nm_s_rad > Scalar(0) && s.speed_known && damping_trusted(s.fault))
+    if (c_.fault_damping_Nm_s_rad > Scalar(0) && s.speed_known && damping_trusted(s.fault)) {
       torque_Nm = std::clamp(-c_.fault_damping_Nm_s_rad * s.speed_rad_s, -c_.max_torque_Nm, c_.max_torque_Nm);
+      if (s.last_theta_rad >= c_.theta_max_rad) torque_Nm = std::min(torque_Nm, Scalar(0));
+      if (s.last_theta_rad <= c_.theta_min_rad) torque_Nm = std::max(torque_Nm, Scalar(0));
+      if (!std::isfinite(torque_Nm)) torque_Nm = Scalar(0);
+    }
     s.applied_torque_Nm = torque_Nm;
     return {torque_Nm, Scalar(0), Scalar(0), status::fault};
   }
@@ -341,6 +410,7 @@ class SafetySupervisor {
       case FaultCause::measurement_jump:
       case FaultCause::sample_repeated:
       case FaultCause::samples_missing:
+      case FaultCause::sample_inconsistent:
         return false;
       default:
         return true;

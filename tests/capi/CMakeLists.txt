@@ -28,3 +28,8 @@ set_tests_properties(capi_v1_test PROPERTIES LABELS capi)
 # hysteresis, the model and the estimator, each bit for bit the C++ run.
 kneectl_add_gtest(capi_options_test capi_options_test.cpp)
 target_link_libraries(capi_options_test PRIVATE kneectl_c)
+
+# Issue 20: the C API under hostile sample streams, resets, re-inits and
+# failed calls, with random caps and gains; and each review finding alone.
+kneectl_add_gtest(capi_adversarial_test capi_adversarial_test.cpp)
+target_link_libraries(capi_adversarial_test PRIVATE kneectl_c)

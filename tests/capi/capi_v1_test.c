@@ -130,8 +130,20 @@ static const field_case field_cases[] = {
     BAD(safety.theta_margin_rad, F32, -0.1),
     BAD(safety.max_speed_rad_s, F32, 0.0),
     BAD(safety.max_step_rad, F32, -1.0),
-    GOOD(safety.max_repeated_samples, U32, 4294967295.0), /* any count is a valid limit */
-    GOOD(safety.max_missing_samples, U32, 4294967295.0),
+    GOOD(safety.max_repeated_samples, U32, 100.0), /* at most 100 since issue 20: a frozen sensor must fault */
+    BAD(safety.max_repeated_samples, U32, 4294967295.0),
+    GOOD(safety.max_missing_samples, U32, 100.0),
+    BAD(safety.max_missing_samples, U32, 101.0),
+    BAD(safety.max_torque_Nm, F32, 3.0e38),        /* issue 20: physical upper bounds */
+    BAD(safety.max_speed_rad_s, F32, 3.0e38),
+    BAD(safety.theta_max_rad, F32, 3.0e38),
+    BAD(safety.theta_margin_rad, F32, 3.0e38),
+    BAD(safety.max_step_rad, F32, 3.0e38),
+    BAD(safety.max_torque_rate_Nm_s, F32, 3.0e38),
+    BAD(safety.fault_damping_Nm_s_rad, F32, 200.0), /* above 0.343 J rate_hz */
+    GOOD(safety.fault_damping_Nm_s_rad, F32, 26.0),
+    BAD(rate_hz, F32, 1.0),                         /* below 20 Hz */
+    BAD(motor_pid.output_min, F32, 35.0),           /* the limits must contain 0 */
     BAD(safety.max_missed_ticks, U32, 101.0),
     BAD(safety.fault_damping_Nm_s_rad, F32, -1.0),
 };
@@ -335,9 +347,12 @@ static void test_faults(void) {
   s = sample_at(0.0f, seq);
   CHECK(kneectl_clear_fault(&ctrl, &s, &cause) == KNEECTL_OK && cause == KNEECTL_FAULT_NONE);
 
-  /* kneectl_reset() clears a latched fault too. */
+  /* kneectl_reset() keeps a latched fault (issue 20; it used to clear it);
+   * only the explicit power-on reset forgets it. */
   CHECK(kneectl_emergency_stop(&ctrl) == KNEECTL_OK);
   CHECK(kneectl_reset(&ctrl) == KNEECTL_OK);
+  CHECK(kneectl_fault(&ctrl, &cause, NULL) == KNEECTL_OK && cause == KNEECTL_FAULT_EMERGENCY_STOP);
+  CHECK(kneectl_power_on_reset(&ctrl) == KNEECTL_OK);
   CHECK(kneectl_fault(&ctrl, &cause, NULL) == KNEECTL_OK && cause == KNEECTL_FAULT_NONE);
 
   /* The safety params reach the controller: a current cap just above the threshold binds. */

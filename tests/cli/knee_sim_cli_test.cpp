@@ -261,7 +261,7 @@ std::vector<BadCase> bad_cases() {
   c.push_back({"zero_mass", set_value("plant.shank.mass_kg", "0"), kConfig, {"plant.shank.mass_kg", "> 0"}});
   c.push_back({"negative_inertia", set_value("plant.shank.inertia_kgm2", "-0.769"), kConfig,
                {"plant.shank.inertia_kgm2", "> 0"}});
-  c.push_back({"zero_rate", set_value("simulation.rate_hz", "0"), kConfig, {"simulation.rate_hz", "(0, 10000]"}});
+  c.push_back({"zero_rate", set_value("simulation.rate_hz", "0"), kConfig, {"simulation.rate_hz", "[20, 10000]"}});
   c.push_back({"zero_duration", set_value("simulation.duration_s", "0"), kConfig, {"simulation.duration_s", "> 0"}});
   c.push_back({"duration_not_whole_ticks", set_value("simulation.duration_s", "100.001"), kConfig,
                {"simulation.duration_s", "whole number of ticks"}});
@@ -859,6 +859,55 @@ TEST(KneeSimEstimator, TiredPatientRunsWithAFiniteFatigueStd) {
   ASSERT_EQ(csv.rows.size(), 10001u);
   const std::size_t c = column(csv, "fatigue_std");
   for (const auto& row : csv.rows) ASSERT_TRUE(std::isfinite(row[c]) && row[c] >= 0.0);
+}
+
+// Issue 20: each setting the review found to validate while unsafe is now
+// refused with one line naming the key (or the table file's line), exit 3,
+// and nothing on stdout.
+TEST(KneeSimSafety, ReviewReproductionsAreRefusedNamingTheKey) {
+  fs::create_directories(kWork);
+  const std::string table = (kWork / "table_outside_range.csv").string();
+  {
+    std::ofstream out(table);
+    out << "t_s,angle_deg\n0,0\n10,60\n20,95\n";
+  }
+  const std::string sine = (kSource / "config" / "sine_tracking.yaml").string();
+  struct Case {
+    std::vector<std::string> args;
+    std::vector<std::string> must_contain;
+  };
+  const std::vector<Case> cases = {
+      {{"--config", kPaper, "--set", "controller.safety.max_speed_deg_s=30", "--set",
+        "controller.safety.fault_damping_Nm_s_rad=200"},
+       {"controller.safety.fault_damping_Nm_s_rad", "0.343", "\"200\""}},
+      {{"--config", kPaper, "--set", "simulation.rate_hz=1"}, {"simulation.rate_hz", "[20, 10000]"}},
+      {{"--config", kPaper, "--set", "controller.safety.max_torque_Nm=3.4e38"}, {"controller.safety.max_torque_Nm", "(0, 200]"}},
+      {{"--config", kPaper, "--set", "controller.safety.max_speed_deg_s=1e300"}, {"controller.safety.max_speed_deg_s", "(0, 2000]"}},
+      {{"--config", kPaper, "--set", "controller.safety.theta_max_deg=1e300"}, {"controller.safety.theta_max_deg", "[-30, 180]"}},
+      {{"--config", kPaper, "--set", "controller.safety.theta_margin_deg=1e300"}, {"controller.safety.theta_margin_deg", "[0, 30]"}},
+      {{"--config", kPaper, "--set", "controller.safety.max_step_deg=3.4e38"}, {"controller.safety.max_step_deg", "(0, 90]"}},
+      {{"--config", kPaper, "--set", "controller.safety.max_torque_rate_Nm_s=1e300"}, {"controller.safety.max_torque_rate_Nm_s"}},
+      {{"--config", kPaper, "--set", "controller.safety.max_repeated_samples=4000000000"}, {"controller.safety.max_repeated_samples", "[0, 100]"}},
+      {{"--config", kPaper, "--set", "controller.reference.target_deg=120"}, {"controller.reference.target_deg", "range of motion"}},
+      {{"--config", kPaper, "--set", "controller.safety.theta_min_deg=5"}, {"controller.safety.theta_min_deg", "0 deg"}},
+      {{"--config", sine, "--set", "controller.reference.amplitude_deg=60"}, {"controller.reference.amplitude_deg", "range of motion"}},
+      {{"--config", kPaper, "--set", "controller.reference.type=table", "--set", "controller.reference.table_file=" + table},
+       {"table_outside_range.csv:4:", "range of motion", "\"20,95\""}},
+  };
+  for (const Case& c : cases) {
+    const ProcessResult r = knee_sim(c.args);
+    const std::string what = c.args.back();
+    EXPECT_EQ(r.exit_code, 3) << what << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << what;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what << ": " << r.err;
+    for (const std::string& m : c.must_contain) EXPECT_NE(r.err.find(m), std::string::npos) << m << " not in: " << r.err;
+  }
+  // The bounds themselves are accepted.
+  for (const std::string set : {"controller.safety.fault_damping_Nm_s_rad=26", "simulation.rate_hz=20",
+                                "controller.safety.max_torque_Nm=200", "controller.safety.theta_max_deg=180"}) {
+    const ProcessResult r = knee_sim({"--config", kPaper, "--set", set, "--set", "simulation.duration_s=1"});
+    EXPECT_EQ(r.exit_code, 0) << set << ": " << r.err;
+  }
 }
 
 TEST(KneeSimEstimator, BadEstimatorAndModelKeysAreOneLineAndExit3) {

@@ -9,5 +9,6 @@ kneectl_add_gtest(core_tests
   plant_test.cpp
   rk4_test.cpp
   safety_test.cpp
+  safety_second_pass_test.cpp
   scheduler_test.cpp
 )

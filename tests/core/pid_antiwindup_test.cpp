@@ -126,14 +126,45 @@ TYPED_TEST(PidOptions, ConditionalIntegrationFreezesOnlyInTheSaturatingDirection
 
 TYPED_TEST(PidOptions, ConditionalIntegrationJudgesTheOutputWithThisTicksIncrement) {
   using S = TypeParam;
-  // Pure I loop at the edge: u = ki·I = 1 − ki·e·dt/2 would cross 1 with this increment.
+  // Pure I loop at the edge: u = ki·I = 1 − ki·e·dt/2 would cross 1 with this
+  // increment. Only the half of it that brings u to 1 is taken (issue 20;
+  // before, none of it, and u stayed at 1 − dt/2).
   PidConfig<S> c{{S(0), S(1), S(0)}, S(0), S(1)};
   c.anti_windup = AntiWindup::conditional_integration;
   const Pid<S> pid(c);
   PidState<S> s{S(1) - S(0.5) * kDt<S>};
-  const S before = s.integral_rad_s;
-  EXPECT_EQ(pid.update(s, S(1), S(0), kDt<S>).output, before);
-  EXPECT_EQ(s.integral_rad_s, before);
+  EXPECT_EQ(pid.update(s, S(1), S(0), kDt<S>).output, S(1));
+  EXPECT_EQ(s.integral_rad_s, S(1));
+  // At the limit already: nothing more is taken.
+  EXPECT_EQ(pid.update(s, S(1), S(0), kDt<S>).output, S(1));
+  EXPECT_EQ(s.integral_rad_s, S(1));
+}
+
+// control_toolbox's CommandTest.conditionalIntegrationPIDTest, ported: an I
+// loop (ki = 1, limits ±5, dt = 1 s) on the errors 1, 2, 3, 1, 2, −1, 0.
+// kneectl's output includes the tick's own increment (control_toolbox's lags
+// one tick), so the outputs differ by that lag; what both must do is reach
+// the limit and hold it while the error pushes outward, then unwind at once
+// when the error turns. The all-or-nothing rule stopped at 3, then 4, below
+// the limit of 5 (issue 20).
+TYPED_TEST(PidOptions, ConditionalIntegrationReachesTheLimitAsControlToolboxDoes) {
+  using S = TypeParam;
+  PidConfig<S> c{{S(0), S(1), S(0)}, S(-5), S(5)};
+  c.anti_windup = AntiWindup::conditional_integration;
+  const Pid<S> pid(c);
+  PidState<S> s{};
+  const S errors[] = {S(1), S(2), S(3), S(1), S(2), S(-1), S(0)};
+  const S outputs[] = {S(1), S(3), S(5), S(5), S(5), S(4), S(4)};
+  for (std::size_t k = 0; k < std::size(errors); ++k) {
+    const auto t = pid.update(s, errors[k], S(0), S(1));
+    EXPECT_EQ(t.output, outputs[k]) << "step " << k;
+    EXPECT_EQ(t.unclamped, outputs[k]) << "step " << k;  // the integrator itself stops at the limit
+    EXPECT_EQ(s.integral_rad_s, outputs[k]) << "step " << k;
+  }
+  // The same from below.
+  PidState<S> n{};
+  for (const S e : errors) static_cast<void>(pid.update(n, -e, S(0), S(1)));
+  EXPECT_EQ(n.integral_rad_s, S(-4));
 }
 
 // ---- back-calculation ---------------------------------------------------------
@@ -497,11 +528,14 @@ StuckSensorRun stuck_sensor(kneectl::PidConfig<Scalar> fes_pid, double duration_
   // Under the stuck sensor the knee is driven to its extension end stop, past
   // the supervisor's range; the sensor's return is a jump. The supervisor
   // would latch a fault on either (safety_test.cpp); here the PID's recovery
-  // is the point, so its range, step and speed checks stand aside.
+  // is the point, so its range, step and speed checks stand aside. Since
+  // issue 20 validate() refuses a supervisor set this wide (the speed bound
+  // is 2000°/s, and the sensor's return is 6000°/s), so the controller is
+  // built outside its precondition on purpose: this measures the PID alone.
   cfg.safety.max_step_rad = Scalar(10);
   cfg.safety.max_speed_rad_s = Scalar(1000);
   cfg.safety.theta_max_rad = Scalar(3);
-  EXPECT_TRUE(cfg.validate().ok());
+  EXPECT_STREQ(cfg.validate().field, "max_speed_rad_s");
   kneectl::HybridController<Scalar> ctrl(cfg);
   const kneectl::KneePlant<Scalar> plant(kneectl::PlantParams<Scalar>{});
   auto x = kneectl::make_plant_state(Scalar(0), Scalar(0), Scalar(0), Scalar(1));

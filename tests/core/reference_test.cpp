@@ -108,6 +108,7 @@ TEST(ReferenceAtTick, FloatSineTakesItsPhaseFromTheTick) {
 
 TEST(ReferenceAtTick, TheControllerUsesTheTable) {
   kneectl::ReferenceTable<float> t = ramp_table<float>(0);
+  t.angle_rad[2] = -0.3f;  // inside the default range of motion (−20°), which validate() requires since issue 20
   kneectl::ControllerConfig<float> c{};
   c.reference.type = kneectl::ReferenceType::table;
   c.reference.table = &t;
