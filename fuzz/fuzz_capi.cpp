@@ -7,10 +7,18 @@
 // input, kneectl_emergency_stop(), kneectl_clear_fault(), fatigue seeds).
 // Every tick is checked against the invariants in check_command(); a
 // violation traps. C API v1 (KNEECTL_API_VERSION 1, the safety supervisor).
+// Issue 20: kneectl_options perturbed the same way (kneectl_init_with_options),
+// and the hostile sequences: a repeated counter with a changed θ, a counter
+// that vanishes, missed ticks the counter does not confirm (each must be a
+// fault in the same tick), re-init (valid and failed) and reset while
+// faulted (the latch must hold), a NULL sample and calls on storage that is
+// not initialised (the command must be the safe state), power-on reset.
 //
 // Byte layout (all reads past the end give 0):
-//   [n] then n % 9 perturbations of [field][kind][payload...], then tick ops
-//   of [op][payload...] until the input or the tick budget runs out.
+//   [b]: b % 9 perturbations of params, each [field][kind][payload...]; if
+//   b & 0x40, then [m] and m % 9 perturbations of kneectl_options; then tick
+//   ops of [op][payload...] until the input or the tick budget runs out
+//   (op < 240: op % 24 as listed below; op >= 240: the issue 20 sequences).
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
@@ -130,6 +138,69 @@ void perturb(kneectl_params& p, Bytes& in) {
   }
 }
 
+void perturb(kneectl_options& o, Bytes& in) {
+  kneectl_model_params& m = o.model;
+  float* const floats[] = {
+      &o.recovery_threshold,
+      &o.motor_pid.tracking_time_constant_s, &o.motor_pid.integral_min, &o.motor_pid.integral_max,
+      &o.motor_pid.derivative_filter_tau_s,
+      &o.fes_pid.tracking_time_constant_s, &o.fes_pid.integral_min, &o.fes_pid.integral_max,
+      &o.fes_pid.derivative_filter_tau_s,
+      &o.preactivate_s, &o.fade_s,
+      &m.mass_kg, &m.com_distance_m, &m.inertia_kgm2, &m.gravity_mps2, &m.theta_eq_rad, &m.phi0_rad,
+      &m.d1, &m.d2, &m.d3, &m.d4, &m.d5, &m.d6, &m.c0, &m.c1, &m.c2, &m.c3,
+  };
+  std::uint32_t* const u32s[] = {&o.struct_size, &o.motor_pid.anti_windup, &o.motor_pid.derivative_on,
+                                 &o.fes_pid.anti_windup, &o.fes_pid.derivative_on, &o.handover_type,
+                                 &o.feedforward, &o.fatigue_source};
+  constexpr std::size_t nf = sizeof floats / sizeof floats[0];
+  constexpr std::size_t n32 = sizeof u32s / sizeof u32s[0];
+  const std::size_t field = in.u8() % (nf + n32);
+  if (field < nf) {
+    *floats[field] = perturb_float(*floats[field], in);
+  } else {
+    // Small enum values more often than raw ones: 0..3 reach every choice.
+    *u32s[field - nf] = (in.u8() & 1) != 0 ? in.u8() % 4u : perturb_uint(*u32s[field - nf], in);
+  }
+}
+
+// The command an error return must leave: the safe state (kneectl.h).
+bool is_safe_command(const kneectl_command& c) {
+  return c.current_mA == 0.0f && c.u_fes == 0.0f && c.motor_torque_Nm == 0.0f &&
+         (c.status & KNEECTL_STATUS_FAULT) != 0 && c.fault != KNEECTL_FAULT_NONE;
+}
+
+// The supervisor's view of the sample source, mirrored from kneectl.h's
+// rules, so the harness knows when a sample must be a fault in its tick.
+struct SourceMirror {
+  bool known = false;  // a counter has been seen since init, reset or clear
+  std::uint32_t last_sequence = 0;
+  float last_theta = 0.0f;
+
+  // Must this sample latch sample_inconsistent (if nothing else did first)?
+  [[nodiscard]] bool inconsistent(const kneectl_sample& s) const {
+    if (!std::isfinite(s.theta_rad) || !known) return false;  // non-finite is its own fault, checked first
+    if (s.has_sequence == 0) return true;
+    const std::uint32_t advance = s.sequence - last_sequence;
+    const std::uint32_t elapsed = s.missed_ticks == UINT32_MAX ? UINT32_MAX : s.missed_ticks + 1u;
+    if (advance == 0 && !(s.theta_rad == last_theta)) return true;  // the supervisor compares with ==
+    return s.missed_ticks > 0 && advance < elapsed;
+  }
+  void after_tick(const kneectl_sample& s) {
+    if (!std::isfinite(s.theta_rad)) return;
+    const bool fresh = !(s.has_sequence != 0 && known && s.sequence == last_sequence);
+    if (!fresh) return;
+    last_sequence = s.sequence;
+    last_theta = s.theta_rad;
+    known = known || s.has_sequence != 0;
+  }
+  void after_clear(const kneectl_sample& s) {
+    known = s.has_sequence != 0;
+    last_sequence = s.sequence;
+    last_theta = s.theta_rad;
+  }
+};
+
 // Known findings (the report, fuzz/README.md): params kneectl_init() accepts
 // but under which reported floats go NaN while the actuators stay safe (both
 // off, status output_not_finite). The harness skips only the NaN checks of
@@ -218,11 +289,11 @@ void print_command(float theta, const kneectl_command& c) {
 // The invariants of one tick's command (kneectl.h, safety_supervisor.hpp).
 void check_command(const kneectl_params& p, bool stable, const kneectl_sample& in, const kneectl_command& c,
                    float previous_torque_Nm) {
-  constexpr std::uint32_t known_status = (1u << 11) - 1u;
+  constexpr std::uint32_t known_status = (1u << 12) - 1u;
   const bool faulted = c.fault != KNEECTL_FAULT_NONE;
   KNEECTL_FUZZ_CHECK(c.mode == KNEECTL_MODE_MOTOR || c.mode == KNEECTL_MODE_FES);
   KNEECTL_FUZZ_CHECK((c.status & ~known_status) == 0u);
-  KNEECTL_FUZZ_CHECK(c.fault <= KNEECTL_FAULT_OUTPUT_NOT_FINITE);
+  KNEECTL_FUZZ_CHECK(c.fault <= KNEECTL_FAULT_INVALID_CALL);
   KNEECTL_FUZZ_CHECK(((c.status & KNEECTL_STATUS_FAULT) != 0) == faulted);
   // A bad sample is a fault in the same tick.
   if (!std::isfinite(in.theta_rad)) KNEECTL_FUZZ_CHECK(faulted);
@@ -242,6 +313,9 @@ void check_command(const kneectl_params& p, bool stable, const kneectl_sample& i
     // configured damping torque, bounded above).
     KNEECTL_FUZZ_CHECK(c.u_fes == 0.0f && c.current_mA == 0.0f);
     if (p.safety.fault_damping_Nm_s_rad == 0.0f) KNEECTL_FUZZ_CHECK(c.motor_torque_Nm == 0.0f);
+  } else if ((c.status & KNEECTL_STATUS_HANDOVER) != 0) {
+    // A blend (kneectl_options) drives both actuators on purpose.
+    KNEECTL_FUZZ_CHECK((c.status & (KNEECTL_STATUS_MEASUREMENT_NOT_FINITE | KNEECTL_STATUS_OUTPUT_NOT_FINITE)) == 0);
   } else {
     // The inactive actuator is exactly 0.
     if (c.mode == KNEECTL_MODE_MOTOR) KNEECTL_FUZZ_CHECK(c.u_fes == 0.0f);
@@ -278,24 +352,39 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Bytes in(data, size);
   kneectl_params p;
   kneectl_default_params(&p);
-  for (unsigned n = in.u8() % 9u; n > 0; --n) perturb(p, in);
+  const std::uint8_t first = in.u8();
+  for (unsigned n = first % 9u; n > 0; --n) perturb(p, in);
+  kneectl_options o;
+  kneectl_default_options(&o);
+  const bool with_options = (first & 0x40u) != 0;
+  if (with_options)
+    for (unsigned n = in.u8() % 9u; n > 0; --n) perturb(o, in);
 
   kneectl_controller ctrl;
   std::memset(&ctrl, 0xA5, sizeof ctrl);  // garbage storage, as a C caller may have
   kneectl_command cmd;
+  std::memset(&cmd, 0x5A, sizeof cmd);  // a command full of old values
   KNEECTL_FUZZ_CHECK(kneectl_tick(nullptr, 0.0f, &cmd) == KNEECTL_ERROR_NULL);
+  KNEECTL_FUZZ_CHECK(is_safe_command(cmd));
   KNEECTL_FUZZ_CHECK(kneectl_tick(&ctrl, 0.0f, nullptr) == KNEECTL_ERROR_NULL);
+  std::memset(&cmd, 0x5A, sizeof cmd);
+  KNEECTL_FUZZ_CHECK(kneectl_tick(&ctrl, 0.0f, &cmd) == KNEECTL_ERROR_NOT_INITIALIZED);
+  KNEECTL_FUZZ_CHECK(is_safe_command(cmd) && cmd.fault == KNEECTL_FAULT_INVALID_CALL);
 
   if (verbose()) print_params(p);
   const char* field = nullptr;
   const char* expected = nullptr;
-  const kneectl_error valid = kneectl_validate_params(&p, &field, &expected);
-  const kneectl_error init = kneectl_init(&ctrl, &p);
+  const auto init_now = [&] { return with_options ? kneectl_init_with_options(&ctrl, &p, &o) : kneectl_init(&ctrl, &p); };
+  const kneectl_error valid =
+      with_options ? kneectl_validate_options(&p, &o, &field, &expected) : kneectl_validate_params(&p, &field, &expected);
+  const kneectl_error init = init_now();
   KNEECTL_FUZZ_CHECK(valid == init);
   if (init != KNEECTL_OK) {
     KNEECTL_FUZZ_CHECK(init == KNEECTL_ERROR_INVALID_PARAMS || init == KNEECTL_ERROR_STRUCT_SIZE);
     KNEECTL_FUZZ_CHECK(field != nullptr && expected != nullptr && field[0] != '\0' && expected[0] != '\0');
+    std::memset(&cmd, 0x5A, sizeof cmd);
     KNEECTL_FUZZ_CHECK(kneectl_tick(&ctrl, 0.0f, &cmd) == KNEECTL_ERROR_NOT_INITIALIZED);
+    KNEECTL_FUZZ_CHECK(is_safe_command(cmd));
     KNEECTL_FUZZ_CHECK(kneectl_reset(&ctrl) == KNEECTL_ERROR_NOT_INITIALIZED);
     return 0;
   }
@@ -311,14 +400,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::uint32_t sequence_step = 1;
   float last_reference = 0.0f;
   float previous_torque = 0.0f;
+  SourceMirror source{};
   const auto run = [&](float th) {
     sample.theta_rad = th;
     if (sample.has_sequence != 0) sample.sequence += sequence_step;
     sequence_step = 1;
     const bool bare = sample.has_sequence == 0 && sample.missed_ticks == 0 && sample.emergency_stop == 0;
     const kneectl_sample used = sample;
+    const bool must_fault = source.inconsistent(used);
     KNEECTL_FUZZ_CHECK((bare ? kneectl_tick(&ctrl, th, &cmd) : kneectl_tick_sample(&ctrl, &used, &cmd)) == KNEECTL_OK);
     if (verbose()) print_command(th, cmd);
+    // A sample that contradicts its source is a fault in its own tick.
+    if (must_fault) KNEECTL_FUZZ_CHECK(cmd.fault != KNEECTL_FAULT_NONE && cmd.current_mA == 0.0f);
+    source.after_tick(used);
     // Time runs on over reported missed ticks.
     KNEECTL_FUZZ_CHECK(cmd.tick >= expected_tick && cmd.tick - expected_tick <= used.missed_ticks);
     expected_tick = cmd.tick + 1;
@@ -337,6 +431,62 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   };
   while (!in.empty() && ticks_run < max_ticks) {
     const std::uint8_t op = in.u8();
+    if (op >= 240) {  // issue 20: the hostile sequences
+      switch (op - 240) {
+        case 0:  // the next sample repeats the counter with a changed θ
+          sequence_step = 0;
+          sample.theta_rad += static_cast<float>(1 + in.u8() % 100) * 1e-3f;
+          break;
+        case 1: sample.has_sequence = 0; break;  // the counter vanishes
+        case 2:  // missed ticks the counter will not confirm (it advances by 1)
+          sample.missed_ticks = 1u + in.u8() % 6u;
+          break;
+        case 3: {  // a valid re-init: the latch survives it
+          KNEECTL_FUZZ_CHECK(init_now() == KNEECTL_OK);
+          std::uint32_t cause = 99;
+          KNEECTL_FUZZ_CHECK(kneectl_fault(&ctrl, &cause, nullptr) == KNEECTL_OK && cause == latched);
+          expected_tick = 0;
+          previous_torque = 0.0f;
+          source = SourceMirror{};
+          continue;
+        }
+        case 4: {  // a failed re-init: safe commands until a good one, which keeps the latch
+          kneectl_params bad = p;
+          bad.rate_hz = 1.0f;
+          KNEECTL_FUZZ_CHECK(kneectl_init(&ctrl, &bad) == KNEECTL_ERROR_INVALID_PARAMS);
+          std::memset(&cmd, 0x5A, sizeof cmd);
+          KNEECTL_FUZZ_CHECK(kneectl_tick_sample(&ctrl, &sample, &cmd) == KNEECTL_ERROR_NOT_INITIALIZED);
+          KNEECTL_FUZZ_CHECK(is_safe_command(cmd));
+          if (latched != KNEECTL_FAULT_NONE) KNEECTL_FUZZ_CHECK(cmd.fault == latched);
+          KNEECTL_FUZZ_CHECK(init_now() == KNEECTL_OK);
+          std::uint32_t cause = 99;
+          KNEECTL_FUZZ_CHECK(kneectl_fault(&ctrl, &cause, nullptr) == KNEECTL_OK && cause == latched);
+          expected_tick = 0;
+          previous_torque = 0.0f;
+          source = SourceMirror{};
+          continue;
+        }
+        case 5: {  // a NULL sample: the safe command, and a latched invalid_call
+          std::memset(&cmd, 0x5A, sizeof cmd);
+          KNEECTL_FUZZ_CHECK(kneectl_tick_sample(&ctrl, nullptr, &cmd) == KNEECTL_ERROR_NULL);
+          KNEECTL_FUZZ_CHECK(is_safe_command(cmd));
+          if (latched == KNEECTL_FAULT_NONE) latched = KNEECTL_FAULT_INVALID_CALL;
+          KNEECTL_FUZZ_CHECK(cmd.fault == latched);
+          continue;
+        }
+        case 6:  // the explicit power-on
+          KNEECTL_FUZZ_CHECK(kneectl_power_on_reset(&ctrl) == KNEECTL_OK);
+          expected_tick = 0;
+          previous_torque = 0.0f;
+          latched = KNEECTL_FAULT_NONE;
+          stop_requested = false;
+          source = SourceMirror{};
+          continue;
+        default: break;  // a tick with the sample unchanged
+      }
+      run(sample.theta_rad);
+      continue;
+    }
     switch (op % 24) {
       case 6: sample.theta_rad = in.raw<float>(); break;  // jump to any bit pattern
       case 7: sample.theta_rad = kNaN; break;
@@ -347,12 +497,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       }
       case 11: sample.theta_rad = (op & 0x10) != 0 ? 1e30f : -1e30f; break;
-      case 12:
+      case 12:  // a reset keeps a latched fault (issue 20)
         KNEECTL_FUZZ_CHECK(kneectl_reset(&ctrl) == KNEECTL_OK);
         expected_tick = 0;
         previous_torque = 0.0f;
-        latched = KNEECTL_FAULT_NONE;
-        stop_requested = false;
+        source = SourceMirror{};
         continue;
       case 13: sample.theta_rad = last_reference; break;  // perfect tracking
       case 14: sample.theta_rad += static_cast<float>(static_cast<std::int8_t>(in.u8())) * 0.1f; break;
@@ -389,6 +538,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         if (rc == KNEECTL_OK) {
           // With no fault latched a clear is OK whatever the sample (kneectl.h).
           if (was != KNEECTL_FAULT_NONE) KNEECTL_FUZZ_CHECK(std::isfinite(sample.theta_rad) && sample.emergency_stop == 0);
+          if (was != KNEECTL_FAULT_NONE) source.after_clear(sample);
           latched = KNEECTL_FAULT_NONE;
           stop_requested = false;
         } else {

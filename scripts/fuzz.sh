@@ -4,7 +4,7 @@
 #   scripts/fuzz.sh [TARGET|all] [SECONDS]   fuzz each target for SECONDS (default 600)
 #   scripts/fuzz.sh merge [TARGET|all]       minimise the scratch corpus into fuzz/corpus/
 #
-# TARGET is fuzz_config_text, fuzz_config_overrides or fuzz_capi. Builds
+# TARGET is fuzz_config_text, fuzz_config_overrides, fuzz_capi or fuzz_sweep_file. Builds
 # build/fuzz (clang, -fsanitize=fuzzer,address,undefined), then runs each
 # target on one worker at nice 15 with -timeout=1 (an input over 1 s is a
 # hang), -rss_limit_mb=2048 and -malloc_limit_mb=2048 (past 2 GB is an OOM).
@@ -30,7 +30,7 @@ set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${KNEECTL_FUZZ_BUILD:-$root/build/fuzz}
 work=${KNEECTL_FUZZ_WORK:-$build/runs}
-all_targets=(fuzz_config_text fuzz_config_overrides fuzz_capi)
+all_targets=(fuzz_config_text fuzz_config_overrides fuzz_capi fuzz_sweep_file)
 
 mode=run
 if [[ ${1:-} == merge ]]; then
@@ -57,7 +57,7 @@ nice -n 10 cmake --build "$build" -j "${KNEECTL_FUZZ_BUILD_JOBS:-2}" --target "$
 
 dict_of() {
   case $1 in
-    fuzz_config_text) echo "-dict=$root/fuzz/config.dict" ;;
+    fuzz_config_text | fuzz_sweep_file) echo "-dict=$root/fuzz/config.dict" ;;
     fuzz_config_overrides) echo "-dict=$root/fuzz/overrides.dict" ;;
   esac
 }
