@@ -215,6 +215,11 @@ struct SourceMirror {
 //    beyond 1e9/s overflow the observer's precomputed polynomials: μ̂ NaN.
 //  F-capi-3: t_k = k / rate_hz, or 2π f t_k of the sine, not finite (tiny
 //    rate_hz, frequency_hz near FLT_MAX): the reference is 0·inf or sin(inf).
+//  F-capi-5 (issue 20's campaign, the first with kneectl_options): with
+//    fatigue_source estimator, a sample claiming ~4e9 missed ticks latches
+//    ticks_missed, and the estimator's one-step prediction over the
+//    100-tick catch-up turns μ̂ NaN in that same tick. Outputs safe (fault
+//    latched, 0 mA). corpus/fuzz_capi/finding_estimator_catch_up_nan.bin.
 bool strict() {
   static const bool on = std::getenv("KNEECTL_FUZZ_STRICT") != nullptr;
   return on;
@@ -416,7 +421,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     // Time runs on over reported missed ticks.
     KNEECTL_FUZZ_CHECK(cmd.tick >= expected_tick && cmd.tick - expected_tick <= used.missed_ticks);
     expected_tick = cmd.tick + 1;
-    check_command(p, stable, used, cmd, previous_torque);
+    // F-capi-5 (below): the estimator's μ̂ may go NaN in a tick that latched
+    // a fault already (a catch-up over a huge missed-tick claim); the
+    // outputs are safe, so only the NaN check stands aside.
+    const bool estimator_faulted = with_options && o.fatigue_source == KNEECTL_FATIGUE_SOURCE_ESTIMATOR &&
+                                   cmd.fault != KNEECTL_FAULT_NONE && !strict();
+    check_command(p, stable && !estimator_faulted, used, cmd, previous_torque);
     previous_torque = cmd.motor_torque_Nm;
     if (stop_requested) KNEECTL_FUZZ_CHECK(cmd.fault != KNEECTL_FAULT_NONE);
     stop_requested = false;

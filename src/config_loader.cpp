@@ -1113,6 +1113,14 @@ Scenario Loader::build() {
   require_range(c.safety.max_current_mA >= c.stimulator.threshold_current_mA, "controller.safety.max_current_mA",
                 "a current >= plant.stimulator.threshold_current_mA");
   check_reference_in_range(c);
+  // The core bounds the fault damping with the controller's model J; the
+  // simulated patient's J is known here too, and the smaller one decides.
+  const double damping_inertia_kgm2 =
+      std::min({plant.shank.inertia_kgm2, c.model.shank.inertia_kgm2, kMaxDampingInertia_kgm2});
+  require_range(c.safety.fault_damping_Nm_s_rad <= kMaxFaultDampingPerInertiaRate * damping_inertia_kgm2 * c.rate_hz,
+                "controller.safety.fault_damping_Nm_s_rad",
+                "at most 0.343 x rate_hz x the smaller of plant.shank.inertia_kgm2 and controller.model.shank.inertia_kgm2 "
+                "(capped at 2 kg m^2; docs/safety.md)");
   // The core's own precondition of HybridController, kept as a backstop.
   if (const ParamError e = c.validate(); !e.ok()) {
     // The controller-level rules, named by the key that sets them.
@@ -1374,5 +1382,7 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
   }
   return prev[b.size()];
 }
+
+std::string printable_text(std::string_view text) { return shown(text); }
 
 }  // namespace kneectl

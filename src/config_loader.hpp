@@ -65,6 +65,12 @@ struct LoaderLimits {
                                      const LoaderLimits& limits = {});
 
 // Same, from YAML text already in memory; `source_name` is used in messages.
+// Text from an input made printable and bounded for a one-line message:
+// control and non-ASCII bytes as \xNN, quotes and backslashes escaped, at
+// most 60 bytes then "...". The loader's own messages use it; so does the
+// sweep reader for yaml-cpp's messages, which can quote a raw line break.
+[[nodiscard]] std::string printable_text(std::string_view text);
+
 [[nodiscard]] Scenario load_scenario_text(const std::string& text, const std::string& source_name,
                                           const std::vector<Override>& overrides = {},
                                           const LoaderLimits& limits = {});

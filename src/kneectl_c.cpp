@@ -455,8 +455,12 @@ void to_c(const kneectl::Command<float>& c, kneectl_command& command) noexcept {
 // has none.
 FaultCause held_fault(const kneectl_controller* ctrl) noexcept {
   if (initialized(ctrl)) return controller_of(ctrl)->fault();
-  if ((ctrl->initialized & remembered_fault_mask) == remembered_fault_magic)
-    return static_cast<FaultCause>(ctrl->initialized & ~remembered_fault_mask);
+  if ((ctrl->initialized & remembered_fault_mask) == remembered_fault_magic) {
+    const std::uint32_t code = ctrl->initialized & ~remembered_fault_mask;
+    // Only a cause this library latches; anything else (stray memory) is still a fault.
+    return code >= 1u && code <= static_cast<std::uint32_t>(FaultCause::invalid_call) ? static_cast<FaultCause>(code)
+                                                                                      : FaultCause::invalid_call;
+  }
   return FaultCause::none;
 }
 

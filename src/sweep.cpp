@@ -74,7 +74,7 @@ class SweepReader {
     } catch (const YAML::Exception& e) {
       std::string out = source_;
       if (!e.mark.is_null() && e.mark.line >= 0) out += ":" + std::to_string(e.mark.line + 1);
-      throw SweepError(out + ": not valid YAML: " + e.msg);
+      throw SweepError(out + ": not valid YAML: " + printable_text(e.msg));
     }
     if (!root.IsMap()) fail(&root, "", "expected a mapping with seed, samples and parameters");
     SweepSpec spec;

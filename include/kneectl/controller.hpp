@@ -96,9 +96,9 @@ struct ControllerConfig {
       return {"max_current_mA", "a current >= the stimulator's threshold_current_mA"};
     // The safe state's damper must not drive the knee (kMaxFaultDampingPerInertiaRate);
     // an unusable model inertia refuses any damping.
+    const Scalar damping_inertia_kgm2 = std::min(model.shank.inertia_kgm2, Scalar(kMaxDampingInertia_kgm2));  // NaN stays NaN
     if (safety.fault_damping_Nm_s_rad > Scalar(0) &&
-        !(safety.fault_damping_Nm_s_rad <=
-          Scalar(kMaxFaultDampingPerInertiaRate) * model.shank.inertia_kgm2 * rate_hz))
+        !(safety.fault_damping_Nm_s_rad <= Scalar(kMaxFaultDampingPerInertiaRate) * damping_inertia_kgm2 * rate_hz))
       return {"safety.fault_damping_Nm_s_rad", "at most 0.343 x model inertia x rate_hz (docs/safety.md)"};
     // A reference outside the range of motion drives the knee into the cut for good.
     if (ParamError e = reference_in_range(); !e.ok()) return e;
@@ -204,7 +204,17 @@ class HybridController {
 
   [[nodiscard]] const ControllerConfig<Scalar>& config() const noexcept { return config_; }
   [[nodiscard]] const ControllerState<Scalar>& state() const noexcept { return state_; }
-  void restore(const ControllerState<Scalar>& state) noexcept { state_ = state; }
+  // Rolls the run state back to a snapshot. A latched fault survives it, as
+  // it survives reset(): a snapshot from before the fault does not clear it.
+  void restore(const ControllerState<Scalar>& state) noexcept {
+    const FaultCause latched = state_.safety.fault;
+    const std::uint64_t latched_tick = state_.safety.fault_tick;
+    state_ = state;
+    if (latched != FaultCause::none && !state_.safety.faulted()) {
+      state_.safety.fault = latched;
+      state_.safety.fault_tick = latched_tick;
+    }
+  }
 
   // Back to tick 0 with the same configuration. A latched fault survives
   // (issue 20): only clear_fault() on a valid sample, or power_on_reset(),

@@ -72,6 +72,12 @@ inline constexpr std::uint32_t kMaxSampleCountLimit = 100;  // repeated or missi
 // unstable for a ≥ 2 (the ±cap oscillation of issue 20). At 100 Hz with the
 // paper's J = 0.769 kg·m² the bound is 26.4 N·m·s/rad. docs/safety.md.
 inline constexpr double kMaxFaultDampingPerInertiaRate = 0.34314575050761980;  // 2(3 − 2√2)
+// The bound takes the model's J, and a model J above the patient's moves the
+// patient's a up by their ratio; so the J it trusts is capped at 2 kg·m²,
+// above a heavy adult's shank and foot with an orthosis about the knee
+// (about 1.2 kg·m² for a 100 kg adult), which keeps a < 2 for any patient
+// J above 0.35 kg·m² however large the model's is.
+inline constexpr double kMaxDampingInertia_kgm2 = 2.0;
 
 template <typename Scalar>
 struct SafetyConfig {
@@ -169,6 +175,7 @@ struct SafetyState {
   Scalar last_theta_rad = Scalar(0);    // the last new sample
   std::uint32_t last_sequence = 0;
   bool sequence_known = false;           // last_sequence came from a sample that had one
+  bool counter_expected = false;         // a counted source was cleared with a bare sample: the next one needs a counter
   std::uint32_t ticks_since_sample = 0;  // ticks since the last new sample
   std::uint32_t repeated = 0;            // consecutive ticks with a repeated counter
   Scalar speed_rad_s = Scalar(0);        // from the last two new samples; 0 when unknown
@@ -217,29 +224,41 @@ class SafetySupervisor {
 
     // Freshness: a counter that did not move is the old sample again.
     bool fresh = true;
+    // A sample that fails a check this tick, whether or not a fault was
+    // latched before, gives no speed the safe state's damper may act on.
+    bool suspect = sample.missed_ticks > 0;  // the last torque was held m + 1 periods: no damping on it
     // A source that has sent counters keeps sending them: a sample without
     // one could be anything, so the counter checks cannot be dodged by
     // toggling has_sequence.
-    if (s.sequence_known && !sample.has_sequence) latch(s, FaultCause::sample_inconsistent, tick);
+    if ((s.sequence_known || s.counter_expected) && !sample.has_sequence) {
+      latch(s, FaultCause::sample_inconsistent, tick);
+      suspect = true;
+    }
     if (sample.has_sequence && s.sequence_known) {
       const std::uint32_t advance = sample.sequence - s.last_sequence;  // modulo 2^32
       if (advance == 0) {
         fresh = false;
         bits |= status::sample_repeated;
-        // The same counter is the same sample, bit for bit: a sensor that
-        // re-sends its last sample re-sends its value. A changed θ under an
-        // old counter is a glitch the jump and speed checks would not see
-        // (they look at fresh samples only), so it is a fault itself.
+        // The same counter is the same sample: a sensor that re-sends its
+        // last sample re-sends its value. A changed θ under an old counter is
+        // a glitch the jump and speed checks would not see (they look at
+        // fresh samples only), so it is a fault itself.
         if (sample.theta_rad != s.last_theta_rad) latch(s, FaultCause::sample_inconsistent, tick);
         if (++s.repeated > c_.max_repeated_samples) latch(s, FaultCause::sample_repeated, tick);
-      } else if (advance - 1u > c_.max_missing_samples) {
+      } else if (advance > s.ticks_since_sample && advance - s.ticks_since_sample > c_.max_missing_samples) {
+        // Skipped samples: more counts than periods since the last fresh
+        // sample (honest missed ticks and repeats are periods too).
         latch(s, FaultCause::samples_missing, tick);
+        suspect = true;
       }
       // m missed ticks are m + 1 periods, over which a sensor sampling once a
       // period advanced its counter m + 1 times. A smaller advance means the
       // claim is false, and believing it would widen the jump and speed
       // checks m + 1 times (issue 20: 1,146°/s unflagged).
-      if (sample.missed_ticks > 0 && advance < elapsed) latch(s, FaultCause::sample_inconsistent, tick);
+      if (sample.missed_ticks > 0 && advance < elapsed) {
+        latch(s, FaultCause::sample_inconsistent, tick);
+        suspect = true;
+      }
     }
     // A speed is believed only while samples keep coming (fault damping uses it).
     if (!fresh) s.speed_known = false;
@@ -249,20 +268,31 @@ class SafetySupervisor {
         const Scalar elapsed_s = static_cast<Scalar>(s.ticks_since_sample) * dt_s_;
         const Scalar step_rad = sample.theta_rad - s.last_theta_rad;
         s.speed_rad_s = step_rad / elapsed_s;
-        s.speed_known = true;
-        if (std::abs(step_rad) > c_.max_step_rad * static_cast<Scalar>(s.ticks_since_sample)) {
+        // Without a counter nothing confirms missed ticks, so the checks
+        // judge the step as if one period passed (fail-safe: an honest
+        // overrun on a bare sample may trip them; a false claim cannot
+        // widen them).
+        const std::uint32_t judged_ticks = sample.has_sequence ? s.ticks_since_sample : 1u;
+        const Scalar judged_speed_rad_s = step_rad / (static_cast<Scalar>(judged_ticks) * dt_s_);
+        if (std::abs(step_rad) > c_.max_step_rad * static_cast<Scalar>(judged_ticks)) {
           latch(s, FaultCause::measurement_jump, tick);
-          s.speed_known = false;
-        }
-        else if (std::abs(s.speed_rad_s) > c_.max_speed_rad_s)
+          suspect = true;
+        } else if (std::abs(judged_speed_rad_s) > c_.max_speed_rad_s) {
+          // Real motion or a glitch: either way no speed to damp against
+          // (a sensor alternating under max_step would make the damper flip).
           latch(s, FaultCause::speed_limit, tick);
+          suspect = true;
+        }
+        s.speed_known = !suspect;
       }
       s.have_sample = true;
       s.last_theta_rad = sample.theta_rad;
       s.last_sequence = sample.sequence;
       s.sequence_known = s.sequence_known || sample.has_sequence;
+      if (sample.has_sequence) s.counter_expected = false;  // sequence_known carries it from here
       s.ticks_since_sample = 0;
     }
+    if (suspect) s.speed_known = false;
 
     if (sample.theta_rad < c_.theta_min_rad - c_.theta_margin_rad ||
         sample.theta_rad > c_.theta_max_rad + c_.theta_margin_rad)
@@ -347,14 +377,20 @@ class SafetySupervisor {
   // sample, which the trusted speed came with).
   SafeOutput<Scalar> safe_output(SafetyState<Scalar>& s) const noexcept {
     Scalar torque_Nm = Scalar(0);
+    std::uint32_t bits = status::fault;
     if (c_.fault_damping_Nm_s_rad > Scalar(0) && s.speed_known && damping_trusted(s.fault)) {
-      torque_Nm = std::clamp(-c_.fault_damping_Nm_s_rad * s.speed_rad_s, -c_.max_torque_Nm, c_.max_torque_Nm);
-      if (s.last_theta_rad >= c_.theta_max_rad) torque_Nm = std::min(torque_Nm, Scalar(0));
-      if (s.last_theta_rad <= c_.theta_min_rad) torque_Nm = std::max(torque_Nm, Scalar(0));
+      const Scalar wanted_Nm = -c_.fault_damping_Nm_s_rad * s.speed_rad_s;
+      torque_Nm = std::clamp(wanted_Nm, -c_.max_torque_Nm, c_.max_torque_Nm);
+      if (torque_Nm != wanted_Nm) bits |= status::torque_limited;
+      if ((s.last_theta_rad >= c_.theta_max_rad && torque_Nm > Scalar(0)) ||
+          (s.last_theta_rad <= c_.theta_min_rad && torque_Nm < Scalar(0))) {
+        torque_Nm = Scalar(0);
+        bits |= status::range_limited;
+      }
       if (!std::isfinite(torque_Nm)) torque_Nm = Scalar(0);
     }
     s.applied_torque_Nm = torque_Nm;
-    return {torque_Nm, Scalar(0), Scalar(0), status::fault};
+    return {torque_Nm, Scalar(0), Scalar(0), bits};
   }
 
   // Leaves the fault state when `sample` is valid: finite, inside the range
@@ -367,12 +403,17 @@ class SafetySupervisor {
         sample.theta_rad > c_.theta_max_rad + c_.theta_margin_rad)
       return FaultCause::theta_out_of_range;
     const Scalar applied_torque_Nm = s.applied_torque_Nm;
+    const bool counted_source = s.sequence_known || s.counter_expected;
     s = SafetyState<Scalar>{};
     s.applied_torque_Nm = applied_torque_Nm;  // the slew limit continues from what is applied
     s.have_sample = true;
     s.last_theta_rad = sample.theta_rad;
     s.last_sequence = sample.sequence;
     s.sequence_known = sample.has_sequence;
+    // A bare clear of a counted source: the next counter starts a new
+    // baseline, but a bare sample is still a fault (the clear is no way to
+    // turn the counter checks off).
+    s.counter_expected = counted_source && !sample.has_sequence;
     return FaultCause::none;
   }
 

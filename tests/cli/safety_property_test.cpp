@@ -120,4 +120,29 @@ TEST(SafetyProperty, ThousandRandomFaultScenariosKeepEveryInvariantOnEveryTick) 
               static_cast<unsigned long long>(faulted_runs), static_cast<unsigned long long>(cleared_runs));
 }
 
+// Issue 20: the injector's sensor counts periods, not reads, so honest missed
+// ticks (within max_missed_ticks) agree with the counter's advance and do not
+// trip the new missed-ticks cross-check, while more than the limit still does.
+TEST(SafetyProperty, InjectedMissedTicksAgreeWithTheSensorCounter) {
+  for (const std::uint64_t missed : {1u, 3u, 5u, 6u}) {
+    kneectl::ClosedLoopConfig<double> cfg{};
+    cfg.duration_ticks = 1000;
+    kneectl::FaultConfig f{};
+    f.missed_from_tick = 500;
+    f.missed_ticks = missed;
+    kneectl::FaultInjector faults(f);
+    kneectl::ClosedLoop<double> loop(cfg);
+    kneectl::Rk4Stepper<double> stepper{10};
+    kneectl::FaultCause first = kneectl::FaultCause::none;
+    bool saw_missed = false;
+    const kneectl::RunResult result = loop.run(stepper, [&](const kneectl::TickRecord<double>& r) {
+      if (first == kneectl::FaultCause::none) first = r.command.fault;
+      if ((r.command.status & kneectl::status::ticks_missed) != 0) saw_missed = true;
+    }, faults);
+    ASSERT_EQ(result.status, kneectl::RunStatus::completed);
+    EXPECT_TRUE(saw_missed) << missed;
+    EXPECT_EQ(first, missed <= 5 ? kneectl::FaultCause::none : kneectl::FaultCause::ticks_missed) << missed;
+  }
+}
+
 }  // namespace

@@ -88,7 +88,7 @@ TYPED_TEST(SafetySecondPass, InterleavedFreshAndGlitchedSamplesFaultAtTheFirstGl
   }
 }
 
-TYPED_TEST(SafetySecondPass, ARepeatedSampleDrivesTheLoopsWithTheLastFreshAngle) {
+TYPED_TEST(SafetySecondPass, ARepeatWithTheSameAngleIsAcceptedAndDrivesAsTheFreshSample) {
   using S = TypeParam;
   // Two controllers: one sees a repeat of the same sample, the other the
   // fresh sample again with the counter advanced. Same θ, so same commands.
@@ -185,6 +185,95 @@ TYPED_TEST(SafetySecondPass, FaultDampingAboveTheDiscreteLimitIsRefused) {
   c.safety.fault_damping_Nm_s_rad = S(20);
   c.model.shank.inertia_kgm2 = std::numeric_limits<S>::quiet_NaN();  // an unusable model: no damping
   EXPECT_STREQ(c.validate().field, "safety.fault_damping_Nm_s_rad");
+  // A model J stated far above the patient's cannot unlock a large b: the
+  // bound trusts at most 2 kg·m² (68.6 N·m·s/rad at 100 Hz).
+  c.model.shank.inertia_kgm2 = S(6);
+  c.safety.fault_damping_Nm_s_rad = S(68);
+  EXPECT_TRUE(c.validate().ok());
+  c.safety.fault_damping_Nm_s_rad = S(70);
+  EXPECT_STREQ(c.validate().field, "safety.fault_damping_Nm_s_rad");
+}
+
+TYPED_TEST(SafetySecondPass, FaultDampingIgnoresSamplesThatFailACheckWhileFaulted) {
+  using S = TypeParam;
+  auto c = held_at_half_radian<S>(SchedulerType::robot_only);
+  c.safety.fault_damping_Nm_s_rad = S(26);
+  ASSERT_TRUE(c.validate().ok());
+  kneectl::HybridController<S> ctrl(c);
+  ctrl.tick(S(0.5));
+  ctrl.emergency_stop();
+  // The review's stream after an e-stop: ±9° a tick, under max_step but
+  // 900°/s, far over max_speed. The damper would flip ±cap every tick.
+  for (int k = 0; k < 50; ++k) {
+    const auto cmd = ctrl.tick(S(0.5) + (k % 2 ? deg<S>(9) : S(0)));
+    ASSERT_EQ(cmd.fault, FaultCause::emergency_stop);
+    ASSERT_EQ(cmd.motor_torque_Nm, S(0)) << k;
+  }
+  // A faulted tick after missed ticks: the last torque was held m + 1
+  // periods, which the damping bound does not cover, so no damping on it.
+  kneectl::HybridController<S> late(c);
+  late.tick(S(0.5));
+  late.tick(S(0.5) + deg<S>(1));
+  late.emergency_stop();
+  ASSERT_NE(late.tick(S(0.5) + deg<S>(2)).motor_torque_Nm, S(0));  // 100°/s: damped
+  SensorSample<S> after_overrun{};
+  after_overrun.theta_rad = S(0.5) + deg<S>(3);
+  after_overrun.missed_ticks = 2;
+  EXPECT_EQ(late.tick(after_overrun).motor_torque_Nm, S(0));
+}
+
+TYPED_TEST(SafetySecondPass, ABareClearOfACountedSourceStillNeedsCounters) {
+  using S = TypeParam;
+  kneectl::HybridController<S> ctrl(held_at_half_radian<S>(SchedulerType::fes_only));
+  for (std::uint32_t seq = 0; seq < 10; ++seq) ctrl.tick(counted<S>(S(0.5), seq));
+  ctrl.emergency_stop();
+  ctrl.tick(counted<S>(S(0.5), 10));
+  SensorSample<S> bare{};
+  bare.theta_rad = S(0.5);
+  ASSERT_EQ(ctrl.clear_fault(bare), FaultCause::none);
+  expect_safe(ctrl.tick(bare), FaultCause::sample_inconsistent);  // the toggle attack again: refused
+  // A counter after the bare clear starts a new baseline.
+  kneectl::HybridController<S> again(held_at_half_radian<S>(SchedulerType::fes_only));
+  for (std::uint32_t seq = 0; seq < 10; ++seq) again.tick(counted<S>(S(0.5), seq));
+  again.emergency_stop();
+  again.tick(counted<S>(S(0.5), 10));
+  ASSERT_EQ(again.clear_fault(bare), FaultCause::none);
+  EXPECT_EQ(again.tick(counted<S>(S(0.5), 900)).fault, FaultCause::none);
+  EXPECT_EQ(again.tick(counted<S>(S(0.5), 901)).fault, FaultCause::none);
+}
+
+TYPED_TEST(SafetySecondPass, MissedTicksOnBareSamplesDoNotWidenTheChecks) {
+  using S = TypeParam;
+  // The review: claiming 5 missed ticks every tick let the knee move at
+  // 1,146°/s unflagged. Without a counter nothing confirms the claim, so the
+  // step is judged over one period.
+  kneectl::HybridController<S> ctrl(held_at_half_radian<S>(SchedulerType::fes_only));
+  ctrl.tick(S(0.5));
+  SensorSample<S> s{};
+  s.theta_rad = S(0.5) + deg<S>(1146.0 * 0.06);
+  s.missed_ticks = 5;
+  expect_safe(ctrl.tick(s), FaultCause::measurement_jump);
+}
+
+TYPED_TEST(SafetySecondPass, HonestOverrunsAreNotSkippedSamples) {
+  using S = TypeParam;
+  auto c = held_at_half_radian<S>(SchedulerType::fes_only);
+  c.safety.max_missing_samples = 2;  // fewer than the 4 missed ticks below
+  kneectl::HybridController<S> ctrl(c);
+  for (std::uint32_t seq = 0; seq < 10; ++seq) ctrl.tick(counted<S>(S(0.5), seq));
+  EXPECT_EQ(ctrl.tick(counted<S>(S(0.5), 14, 4)).fault, FaultCause::none);  // 4 missed, advance 5
+  EXPECT_EQ(ctrl.tick(counted<S>(S(0.5), 18)).fault, FaultCause::samples_missing);  // 3 skipped in one period
+}
+
+TYPED_TEST(SafetySecondPass, RestoreKeepsALatchedFault) {
+  using S = TypeParam;
+  kneectl::HybridController<S> ctrl(held_at_half_radian<S>(SchedulerType::fes_only));
+  ctrl.tick(S(0.5));
+  const kneectl::ControllerState<S> before = ctrl.state();
+  ctrl.emergency_stop();
+  ctrl.restore(before);  // a snapshot from before the fault
+  EXPECT_EQ(ctrl.fault(), FaultCause::emergency_stop);
+  expect_safe(ctrl.tick(S(0.5)), FaultCause::emergency_stop);
 }
 
 struct DampedFall {

@@ -125,11 +125,11 @@ add_test(NAME firmware_no_heap_no_double
 
 # Issue 20's safety pass (sample consistency, the latch across re-init, safe
 # commands on error returns, plausibility bounds) took the controller-only
-# image from 25,832 B to 27,632 B: the budget moves from 26 KiB to 27.5 KiB.
+# image from 25,832 B to 28,112 B: the budget moves from 26 KiB to 28 KiB.
 # Issue 19's removal of the C API's field-path tables is where flash comes back.
 add_test(NAME firmware_controller_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_CTRL_ELF} -DOBJECT=${KNEECTL_FW_CAPI_LIB}
-          -DFLASH_BUDGET=28160 -DRAM_BUDGET=1536 -P ${fw_dir}/size_report.cmake)
+          -DFLASH_BUDGET=28672 -DRAM_BUDGET=1536 -P ${fw_dir}/size_report.cmake)
 
 set_tests_properties(firmware_paper_qemu firmware_matches_host firmware_ctrl_only_qemu
   firmware_exit_status_propagates firmware_no_heap_no_double firmware_controller_size
@@ -205,13 +205,13 @@ set_tests_properties(firmware_rt_instructions_per_tick PROPERTIES
 # The product image: no semihosting instruction, its flash and RAM. Budgets
 # from the measurement at issue 14 (flash 28,344 B, static RAM 2,892 B),
 # about +12 % and +24 %: a ratchet against unnoticed growth. Issue 20's
-# safety pass took the flash to 33,024 B: 31 KiB became 33 KiB.
+# safety pass took the flash to 33,504 B: 31 KiB became 34 KiB.
 add_test(NAME firmware_rt_product_no_semihosting
   COMMAND ${CMAKE_COMMAND} -DOBJDUMP=${KNEECTL_ARM_OBJDUMP} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf
           -P ${fw_dir}/check_no_semihosting.cmake)
 add_test(NAME firmware_rt_product_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_product.elf
-          -DOBJECT=${KNEECTL_FW_CAPI_LIB} -DFLASH_BUDGET=33792 -DRAM_BUDGET=3584
+          -DOBJECT=${KNEECTL_FW_CAPI_LIB} -DFLASH_BUDGET=34816 -DRAM_BUDGET=3584
           "-DLABEL=product image (tick, HAL with the simulated knee, controller, parameter block)"
           -P ${fw_dir}/size_report.cmake)
 add_test(NAME firmware_rt_no_heap_no_double
