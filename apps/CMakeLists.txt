@@ -34,3 +34,19 @@ target_compile_definitions(knee_sweep PRIVATE KNEECTL_VERSION="${PROJECT_VERSION
 add_executable(knee_rt knee_rt.cpp)
 target_link_libraries(knee_rt PRIVATE kneectl::sim CLI11::CLI11 kneectl_warnings)
 target_compile_definitions(knee_rt PRIVATE KNEECTL_VERSION="${PROJECT_VERSION}")
+
+# knee_fit: a patient's plant parameters from recorded trials by Ceres
+# Solver (Debian libceres-dev, scripts/install_deps.sh; issue 21,
+# docs/identification.md). The fitting library is src/fit.* (also in the
+# Python module as kneectl.fit).
+find_package(Ceres CONFIG QUIET)
+if(Ceres_FOUND)
+  add_library(kneectl_fit STATIC ${PROJECT_SOURCE_DIR}/src/fit.cpp ${PROJECT_SOURCE_DIR}/src/fit.hpp)
+  target_include_directories(kneectl_fit PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(kneectl_fit PUBLIC kneectl::sim PRIVATE Ceres::ceres kneectl_warnings)
+  add_executable(knee_fit knee_fit.cpp)
+  target_link_libraries(knee_fit PRIVATE kneectl_fit CLI11::CLI11 kneectl_warnings)
+  target_compile_definitions(knee_fit PRIVATE KNEECTL_VERSION="${PROJECT_VERSION}")
+else()
+  message(STATUS "knee_fit: Ceres not found (install libceres-dev); knee_fit is not built")
+endif()

@@ -7,6 +7,7 @@
 #   <libdir>/pkgconfig/kneectl.pc             pkg-config for the C API
 #   <bindir>/knee_sim, <datadir>/kneectl/config/*.yaml   with KNEECTL_BUILD_APPS
 #   <bindir>/knee_tune                                  with KNEECTL_BUILD_APPS and NLopt
+#   <bindir>/knee_fit                                   with KNEECTL_BUILD_APPS and Ceres
 set(KNEECTL_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/kneectl)
 
 install(DIRECTORY include/kneectl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
@@ -64,6 +65,9 @@ if(TARGET knee_tune)  # built only with NLopt (apps/CMakeLists.txt)
 endif()
 if(TARGET knee_sweep)
   install(TARGETS knee_sweep RUNTIME COMPONENT runtime)
+endif()
+if(TARGET knee_fit)  # built only with Ceres (apps/CMakeLists.txt)
+  install(TARGETS knee_fit RUNTIME COMPONENT runtime)
 endif()
 
 # ---- Debian package: cpack -G DEB -----------------------------------------------------

@@ -24,8 +24,12 @@ if(TARGET kneectl_cvode)
   target_link_libraries(kneectl_python PRIVATE kneectl_cvode)
   target_compile_definitions(kneectl_python PRIVATE KNEECTL_HAVE_CVODE=1)
 endif()
+if(TARGET kneectl_fit)  # kneectl.fit (issue 21), where Ceres built knee_fit
+  target_link_libraries(kneectl_python PRIVATE kneectl_fit)
+  target_compile_definitions(kneectl_python PRIVATE KNEECTL_HAVE_FIT=1)
+endif()
 # The static libraries it links go into a shared object.
-foreach(_lib IN ITEMS kneectl_sim kneectl_sweep kneectl_cvode)
+foreach(_lib IN ITEMS kneectl_sim kneectl_sweep kneectl_cvode kneectl_fit)
   if(TARGET ${_lib})
     set_target_properties(${_lib} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   endif()

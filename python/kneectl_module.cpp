@@ -23,6 +23,9 @@
 #if defined(KNEECTL_HAVE_CVODE)
 #include "cvode_stepper.hpp"
 #endif
+#if defined(KNEECTL_HAVE_FIT)
+#include "fit.hpp"
+#endif
 
 namespace py = pybind11;
 
@@ -239,12 +242,29 @@ py::tuple run_sweep(const std::string& config_path, const std::string& sweep_pat
   return py::make_tuple(text, failed);
 }
 
+#if defined(KNEECTL_HAVE_FIT)
+// knee_fit in process (issue 21): the report as knee_fit's --report-json text.
+std::string run_fit(const std::string& config_path, const std::vector<std::string>& trials,
+                    const std::vector<std::string>& keys, const std::vector<std::string>& validate) {
+  kneectl::FitRequest request{config_path, trials, keys, validate};
+  kneectl::FitReport report;
+  {
+    py::gil_scoped_release release;
+    report = kneectl::fit(request);
+  }
+  return kneectl::report_json(report);
+}
+#endif
+
 }  // namespace
 
 PYBIND11_MODULE(_kneectl, m) {
   m.doc() = "kneectl: the knee hybrid neuroprosthesis controller (Ghajari et al. 2022); see docs/python.md";
   static py::exception<kneectl::ConfigError> config_error(m, "ConfigError", PyExc_ValueError);
   static py::exception<kneectl::SweepError> sweep_error(m, "SweepError", PyExc_ValueError);
+#if defined(KNEECTL_HAVE_FIT)
+  static py::exception<kneectl::FitInputError> fit_error(m, "FitError", PyExc_ValueError);
+#endif
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -252,6 +272,10 @@ PYBIND11_MODULE(_kneectl, m) {
       PyErr_SetString(config_error.ptr(), e.what());
     } catch (const kneectl::SweepError& e) {
       PyErr_SetString(sweep_error.ptr(), e.what());
+#if defined(KNEECTL_HAVE_FIT)
+    } catch (const kneectl::FitInputError& e) {
+      PyErr_SetString(fit_error.ptr(), e.what());
+#endif
     }
   });
   m.def("simulate", &simulate, py::arg("config_path"), py::arg("overrides") = py::dict(),
@@ -271,4 +295,9 @@ PYBIND11_MODULE(_kneectl, m) {
   m.def("run_sweep", &run_sweep, py::arg("config_path"), py::arg("sweep_path"), py::arg("jobs") = 1,
         py::arg("shard_index") = 0, py::arg("shard_count") = 1, py::arg("overrides") = py::dict(),
         "Run a sweep as knee_sweep does; returns (csv_text, failed_count)");
+#if defined(KNEECTL_HAVE_FIT)
+  m.def("run_fit", &run_fit, py::arg("config_path"), py::arg("trials"), py::arg("keys"),
+        py::arg("validate") = std::vector<std::string>{},
+        "Fit as knee_fit does; returns its --report-json text");
+#endif
 }

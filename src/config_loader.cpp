@@ -53,7 +53,8 @@ constexpr Option kDerivativeOns[] = {{"error", DerivativeOn::error}, {"measureme
 constexpr Option kSchedulerTypes[] = {{"pdt", SchedulerType::pdt},
                                       {"fes_only", SchedulerType::fes_only},
                                       {"motor_only", SchedulerType::robot_only, "robot_only"},
-                                      {"hysteresis", SchedulerType::hysteresis}};
+                                      {"hysteresis", SchedulerType::hysteresis},
+                                      {"open_loop", SchedulerType::open_loop}};
 
 bool ramp_hold_or_ramp(const Scenario& s) {
   const ReferenceType t = s.loop.controller.reference.type;
@@ -66,6 +67,7 @@ bool table(const Scenario& s) { return s.loop.controller.reference.type == Refer
 bool pdt(const Scenario& s) { return s.loop.controller.scheduler.type == SchedulerType::pdt; }
 bool hysteresis(const Scenario& s) { return s.loop.controller.scheduler.type == SchedulerType::hysteresis; }
 bool pdt_or_hysteresis(const Scenario& s) { return pdt(s) || hysteresis(s); }
+bool open_loop(const Scenario& s) { return s.loop.controller.scheduler.type == SchedulerType::open_loop; }
 
 constexpr std::string_view kRampHoldOrRamp = "controller.reference.type is ramp_hold or ramp";
 constexpr std::string_view kRampHold = "controller.reference.type is ramp_hold";
@@ -75,6 +77,7 @@ constexpr std::string_view kTable = "controller.reference.type is table";
 constexpr std::string_view kPdt = "controller.scheduler.type is pdt";
 constexpr std::string_view kHysteresis = "controller.scheduler.type is hysteresis";
 constexpr std::string_view kPdtOrHysteresis = "controller.scheduler.type is pdt or hysteresis";
+constexpr std::string_view kOpenLoop = "controller.scheduler.type is open_loop";
 
 // clang-format off
 const Key kSchema[] = {
@@ -140,11 +143,12 @@ const Key kSchema[] = {
   number("controller.fes_pid.integral_max",         KNEECTL_FIELD(fes_integral_max),                  "",  off(),                                          ge(0),                     "FES (u) PID: upper clamp of the integral term ki*I, output units; absent: none"),
   number("controller.fes_pid.derivative_filter_tau_s", KNEECTL_FIELD(loop.controller.fes_pid.derivative_filter_tau_s), "s", fallback(0.0),                       ge(0),                     "FES (u) PID: first-order filter on the D input; 0: off"),
   choice("controller.fes_pid.derivative_on",        KNEECTL_FIELD(loop.controller.fes_pid.derivative_on), kDerivativeOns, fallback("error"),                                                    "FES (u) PID: D on the error (paper) or on the measurement (no reference kick)"),
-  choice("controller.scheduler.type",                 KNEECTL_FIELD(loop.controller.scheduler.type),       kSchedulerTypes, required(),                                                              "pdt (paper eq 12), FES only (Fig. 7), motor only, or a fatigue/recovery threshold pair with hysteresis"),
+  choice("controller.scheduler.type",                 KNEECTL_FIELD(loop.controller.scheduler.type),       kSchedulerTypes, required(),                                                              "pdt (paper eq 12), FES only (Fig. 7), motor only, a fatigue/recovery threshold pair with hysteresis, or open_loop (a table's currents and torques, no loop; docs/identification.md)"),
   number("controller.scheduler.dwell_s",              KNEECTL_FIELD(scheduler_dwell_s),                    "s",           required_if(pdt, kPdt, 10),                     ge(0),                     "dwell tau, FES forced; a whole number of ticks"),
   number("controller.scheduler.period_s",             KNEECTL_FIELD(scheduler_period_s),                   "s",           required_if(pdt, kPdt, 20),                     gt(0),                     "period T after the dwell; a whole number of ticks"),
   number("controller.scheduler.fatigue_threshold",    KNEECTL_FIELD(loop.controller.scheduler.fatigue_threshold), "",     required_if(pdt_or_hysteresis, kPdtOrHysteresis, 0.95), closed(0, 1),      "mu_th: the motor takes over below it"),
   number("controller.scheduler.recovery_threshold",   KNEECTL_FIELD(loop.controller.scheduler.recovery_threshold), "",    required_if(hysteresis, kHysteresis, 0.98),     closed(0, 1),              "hysteresis: FES takes the knee back at or above it; > fatigue_threshold"),
+  text  ("controller.open_loop.table_file",           KNEECTL_FIELD(open_loop_table_file),                                required_if(open_loop, kOpenLoop, 0),                                      "open_loop: CSV t_s,current_mA,tau_motor_Nm; each row holds until the next (path relative to the file; whole ticks, increasing; within the safety caps; at most 4096)"),
   number("controller.model.shank.mass_kg",               KNEECTL_FIELD(loop.controller.model.shank.mass_kg), "kg", same_as("plant.shank.mass_kg"), gt(0), "the controller's model: shank and foot mass"),
   number("controller.model.shank.com_distance_m",        KNEECTL_FIELD(loop.controller.model.shank.com_distance_m), "m", same_as("plant.shank.com_distance_m"), any(), "the controller's model: knee axis to the centre of mass, l_c"),
   number("controller.model.shank.inertia_kgm2",          KNEECTL_FIELD(loop.controller.model.shank.inertia_kgm2), "kg m^2", same_as("plant.shank.inertia_kgm2"), gt(0), "the controller's model: moment of inertia about the knee axis (not the centre of mass)"),
@@ -804,6 +808,95 @@ class Loader {
     s.loop.controller.reference.table = s.reference_table.get();
   }
 
+  // controller.open_loop.table_file (issue 21): a header line
+  // `t_s,current_mA,tau_motor_Nm`, then one row per step of the protocol
+  // (blank lines and # comments allowed, e.g. what a segment is for). Rows
+  // hold until the next; every value must already lie within the safety
+  // caps, so the supervisor never has to cut a designed protocol.
+  void read_open_loop_table(Scenario& s) const {
+    namespace fs = std::filesystem;
+    const std::string key = "controller.open_loop.table_file";
+    const RawValue& v = *find(key);
+    const std::string& from = v.file.empty() ? source_ : v.file;
+    const fs::path rel(s.open_loop_table_file);
+    const std::string file = v.from_override || rel.is_absolute() ? rel.string()
+                                                                  : (fs::path(from).parent_path() / rel).lexically_normal().string();
+    std::string text;
+    try {
+      text = read_file(file, limits_);
+    } catch (const ConfigError& e) {
+      fail_at(key, v, file + ": " + e.problem());
+    }
+    const SafetyConfig<double>& caps = s.loop.controller.safety;
+    const auto shortest = [](double x) {
+      char buf[32];
+      const auto r = std::to_chars(buf, buf + sizeof buf, x);
+      return std::string(buf, r.ptr);
+    };
+    auto table = std::make_shared<OpenLoopTable<double>>();
+    constexpr std::string_view kHeader = "t_s,current_mA,tau_motor_Nm";
+    std::size_t line = 0;
+    bool header = false;
+    double last_ticks = -1.0;
+    for (std::size_t at = 0; at < text.size();) {
+      const std::size_t end = std::min(text.find('\n', at), text.size());
+      std::string_view row = std::string_view(text).substr(at, end - at);
+      at = end + 1;
+      ++line;
+      if (!row.empty() && row.back() == '\r') row.remove_suffix(1);
+      while (!row.empty() && (row.front() == ' ' || row.front() == '\t')) row.remove_prefix(1);
+      if (row.empty() || row.front() == '#') continue;
+      const auto bad = [&](const std::string& problem) {
+        fail_at(key, v, file + ":" + std::to_string(line) + ": " + problem);
+      };
+      if (!header) {
+        if (row != kHeader) bad("expected the header " + in_quotes(kHeader) + ", got " + in_quotes(row));
+        header = true;
+        continue;
+      }
+      double field[3] = {};
+      std::size_t n_fields = 0;
+      for (std::string_view rest = row;;) {
+        const std::size_t comma = rest.find(',');
+        std::string_view x = rest.substr(0, comma);
+        while (!x.empty() && x.back() == ' ') x.remove_suffix(1);
+        while (!x.empty() && x.front() == ' ') x.remove_prefix(1);
+        if (n_fields == 3) bad("expected 3 columns t_s,current_mA,tau_motor_Nm, got more in " + in_quotes(row));
+        double out = 0;
+        const auto [ptr, ec] = std::from_chars(x.data(), x.data() + x.size(), out);
+        if (x.empty() || ec != std::errc{} || ptr != x.data() + x.size())
+          bad("expected a number in column " + std::to_string(n_fields + 1) + ", got " + in_quotes(row));
+        if (!std::isfinite(out)) bad("expected finite numbers, got " + in_quotes(row));
+        field[n_fields++] = out;
+        if (comma == std::string_view::npos) break;
+        rest.remove_prefix(comma + 1);
+      }
+      if (n_fields != 3) bad("expected 3 columns t_s,current_mA,tau_motor_Nm, got " + in_quotes(row));
+      if (table->count == OpenLoopTable<double>::kCapacity)
+        bad("more than " + std::to_string(OpenLoopTable<double>::kCapacity) + " rows");
+      const double x = field[0] * s.rate_hz;
+      const double n = std::round(x);
+      if (!(field[0] >= 0) || n > kMaxTicks) bad("expected a time >= 0 s and at most 2^53 ticks, got " + in_quotes(row));
+      if (std::abs(x - n) > kWholeTickTolerance * std::max(1.0, n))
+        bad("expected a time that is a whole number of ticks at simulation.rate_hz, got " + in_quotes(row));
+      if (!(n > last_ticks)) bad("expected times increasing from row to row, got " + in_quotes(row));
+      if (!(field[1] >= 0 && field[1] <= caps.max_current_mA))
+        bad("expected a current in [0, controller.safety.max_current_mA = " + shortest(caps.max_current_mA) +
+            "] mA, got " + in_quotes(row));
+      if (!(std::abs(field[2]) <= caps.max_torque_Nm))
+        bad("expected a torque within +-controller.safety.max_torque_Nm = " + shortest(caps.max_torque_Nm) +
+            " N m, got " + in_quotes(row));
+      table->tick[table->count] = static_cast<std::uint64_t>(n);
+      table->current_mA[table->count] = field[1];
+      table->motor_torque_Nm[table->count] = field[2];
+      ++table->count;
+      last_ticks = n;
+    }
+    if (table->count == 0) fail_at(key, v, file + ": no rows; expected " + std::string(kHeader) + " lines");
+    s.open_loop_table = table;
+    s.loop.open_loop_table = s.open_loop_table.get();
+  }
+
   // A core validate() result, its field named relative to `section`.
   void check(const ParamError& e, const std::string& section) const {
     if (e.ok()) return;
@@ -1031,6 +1124,7 @@ Scenario Loader::build() {
   ControllerConfig<double>& c = s.loop.controller;
   c.rate_hz = s.rate_hz;
   c.observer_substeps = s.loop.substeps;
+  s.loop.patient_stimulator = s.plant_stimulator;  // the current drives the patient (issue 21)
   c.estimator.enabled = s.loop.fatigue_source == FatigueSource::estimator;  // as ClosedLoop does (controller_for)
   s.loop.duration_ticks = ticks("simulation.duration_s", s.duration_s, s.rate_hz);
   c.scheduler.dwell_ticks = ticks("controller.scheduler.dwell_s", s.scheduler_dwell_s, s.rate_hz);
@@ -1061,6 +1155,7 @@ Scenario Loader::build() {
   f.clear_fault_tick = fault_tick("faults.clear_fault_at_s", s.fault_s.clear_fault_at_s);
 
   if (!s.reference_table_file.empty()) read_table(s);
+  if (!s.open_loop_table_file.empty()) read_open_loop_table(s);
 
   // Rules of the core's aggregates, each named by its key path.
   const PlantParams<double>& plant = s.loop.plant;

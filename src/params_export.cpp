@@ -45,6 +45,8 @@ std::optional<std::string> to_c_params(const Scenario& scenario, kneectl_params&
   // would silently run the observer, or hysteresis with the default 0.98.
   if (c.estimator.enabled)
     return std::string("controller.fatigue_source: estimator is not in the parameter block (kneectl_params has the observer only)");
+  if (c.scheduler.type == SchedulerType::open_loop)
+    return std::string("controller.scheduler.type: open_loop is not in the parameter block (its table is simulation-only)");
   if (c.scheduler.type == SchedulerType::hysteresis &&
       f(c.scheduler.recovery_threshold) != SchedulerConfig<float>{}.recovery_threshold)
     return std::string("controller.scheduler.recovery_threshold: not in the parameter block, which runs hysteresis with ") +

@@ -18,6 +18,7 @@ const char* to_string(SchedulerType type) noexcept {
     case SchedulerType::fes_only: return "fes_only";
     case SchedulerType::robot_only: return "motor_only";  // the config word; robot_only is its alias
     case SchedulerType::hysteresis: return "hysteresis";
+    case SchedulerType::open_loop: return "open_loop";
   }
   return "?";
 }

@@ -48,9 +48,9 @@ struct Scenario {
   double scheduler_dwell_s = 10.0;
   double scheduler_period_s = 20.0;
   InitialState initial{};  // = loop.initial_state
-  // plant.stimulator.*: the plant is driven by u, so eq 4 lives in the
-  // controller (loop.controller.stimulator, controller.model.stimulator.*);
-  // these are its defaults.
+  // plant.stimulator.*: the patient's eq 4 (= loop.patient_stimulator: its
+  // muscle sees the delivered current); the controller's own eq 4
+  // (loop.controller.stimulator, controller.model.stimulator.*) defaults to it.
   StimulatorParams<double> plant_stimulator{};
   // controller.safety.max_torque_rate_Nm_s as given; absent = no slew limit.
   std::optional<double> max_torque_rate_Nm_s;
@@ -71,6 +71,10 @@ struct Scenario {
   // Scenario keep a valid table).
   std::string reference_table_file;
   std::shared_ptr<const ReferenceTable<double>> reference_table;
+  // controller.open_loop.table_file as given, and its rows
+  // (loop.controller.scheduler.open_loop_table points here; issue 21).
+  std::string open_loop_table_file;
+  std::shared_ptr<const OpenLoopTable<double>> open_loop_table;
   // One line each, e.g. `paper.yaml:53: controller.robot_pid: deprecated alias
   // of controller.motor_pid`; knee_sim prints them on stderr.
   std::vector<std::string> warnings;

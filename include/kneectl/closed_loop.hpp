@@ -35,6 +35,14 @@ struct ClosedLoopConfig {
   FatigueSource fatigue_source = FatigueSource::observer;
   std::uint64_t duration_ticks = 10000;  // N: ticks 0 … N are recorded
   std::uint32_t substeps = 10;           // RK4 steps per tick
+  // The patient's eq 4 (plant.stimulator.*, issue 21): its muscle sees the
+  // delivered current, u_patient = clamp((I − I_t)/(I_s − I_t), 0, 1). The
+  // controller's own eq 4 (controller.stimulator) turned its u into I; when
+  // the two are equal that round trip is u itself, which the loop passes
+  // unchanged (bit for bit: the paper run keeps its answer file).
+  StimulatorParams<Scalar> patient_stimulator{};
+  // controller.scheduler.type open_loop: the protocol (not owned; issue 21).
+  const OpenLoopTable<Scalar>* open_loop_table = nullptr;
 };
 
 // Fixed-step RK4 between ticks (the default integrator).
@@ -130,10 +138,16 @@ class ClosedLoop {
         sample.missed_ticks = missed_ticks;
         missed_ticks = 0;
         if (path.clear_fault_at(k)) static_cast<void>(controller_.clear_fault(sample));
-        cmd = config_.fatigue_source == FatigueSource::plant ? controller_.tick(sample, fatigue_of(x))
-                                                             : controller_.tick(sample);
+        if (config_.open_loop_table != nullptr) {
+          const OpenLoopCommand<Scalar> open = OpenLoopCommand<Scalar>::at(*config_.open_loop_table, k);
+          cmd = config_.fatigue_source == FatigueSource::plant ? controller_.tick_open_loop(sample, fatigue_of(x), open)
+                                                               : controller_.tick_open_loop(sample, open);
+        } else {
+          cmd = config_.fatigue_source == FatigueSource::plant ? controller_.tick(sample, fatigue_of(x))
+                                                               : controller_.tick(sample);
+        }
       }
-      const PlantInput<Scalar> u = path.actuate(k, PlantInput<Scalar>{cmd.motor_torque_Nm, cmd.u_fes});
+      const PlantInput<Scalar> u = path.actuate(k, PlantInput<Scalar>{cmd.motor_torque_Nm, patient_u(cmd)});
       sink(TickRecord<Scalar>{k, static_cast<Scalar>(k) / config_.controller.rate_hz, x, cmd, plant_.torques(x)});
       ++result.ticks_recorded;
       if (k == config_.duration_ticks) break;
@@ -160,6 +174,16 @@ class ClosedLoop {
   }
 
  private:
+  // The recruitment the patient's muscle gets from tick k's current.
+  [[nodiscard]] Scalar patient_u(const Command<Scalar>& cmd) const noexcept {
+    const StimulatorParams<Scalar>& patient = config_.patient_stimulator;
+    const StimulatorParams<Scalar>& model = config_.controller.stimulator;
+    if (patient.threshold_current_mA == model.threshold_current_mA &&
+        patient.saturation_current_mA == model.saturation_current_mA)
+      return cmd.u_fes;
+    return u_of_current(patient, cmd.current_mA);
+  }
+
   ClosedLoopConfig<Scalar> config_;
   KneePlant<Scalar> plant_;
   HybridController<Scalar> controller_;

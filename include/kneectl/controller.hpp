@@ -14,6 +14,7 @@
 #include "kneectl/fatigue_estimator.hpp"
 #include "kneectl/fatigue_observer.hpp"
 #include "kneectl/handover.hpp"
+#include "kneectl/open_loop.hpp"
 #include "kneectl/parameters.hpp"
 #include "kneectl/pdt_scheduler.hpp"
 #include "kneectl/pid.hpp"
@@ -167,7 +168,7 @@ class HybridController {
   Command<Scalar> tick(Scalar measured_theta_rad) noexcept { return tick(sample_of(measured_theta_rad)); }
 
   // One control period with the sensor's counter, missed ticks and the stop input.
-  Command<Scalar> tick(const SensorSample<Scalar>& sample) noexcept { return tick_impl(sample, false, Scalar(0)); }
+  Command<Scalar> tick(const SensorSample<Scalar>& sample) noexcept { return tick_impl(sample, false, Scalar(0), {}); }
 
   // Same, but the scheduler reads `fatigue_for_scheduler` (simulation with
   // controller.fatigue_source: plant). The observer still runs and is reported.
@@ -175,7 +176,20 @@ class HybridController {
     return tick(sample_of(measured_theta_rad), fatigue_for_scheduler);
   }
   Command<Scalar> tick(const SensorSample<Scalar>& sample, Scalar fatigue_for_scheduler) noexcept {
-    return tick_impl(sample, true, fatigue_for_scheduler);
+    return tick_impl(sample, true, fatigue_for_scheduler, {});
+  }
+
+  // scheduler.type open_loop (issue 21): no loop runs; `open` is this
+  // tick's current and torque, which the supervisor bounds like any loop's
+  // output (caps, range of motion, sample checks, faults). The current
+  // becomes u through the controller's eq 4 (u_of_current). Under any
+  // other scheduler `open` is ignored; under open_loop, tick() gives 0 mA, 0 N m.
+  Command<Scalar> tick_open_loop(const SensorSample<Scalar>& sample, const OpenLoopCommand<Scalar>& open) noexcept {
+    return tick_impl(sample, false, Scalar(0), open);
+  }
+  Command<Scalar> tick_open_loop(const SensorSample<Scalar>& sample, Scalar fatigue_for_scheduler,
+                                 const OpenLoopCommand<Scalar>& open) noexcept {
+    return tick_impl(sample, true, fatigue_for_scheduler, open);
   }
 
   [[nodiscard]] FaultCause fault() const noexcept { return state_.safety.fault; }
@@ -239,8 +253,8 @@ class HybridController {
     return s;
   }
 
-  Command<Scalar> tick_impl(const SensorSample<Scalar>& sample, bool external_fatigue,
-                            Scalar fatigue_for_scheduler) noexcept {
+  Command<Scalar> tick_impl(const SensorSample<Scalar>& sample, bool external_fatigue, Scalar fatigue_for_scheduler,
+                            const OpenLoopCommand<Scalar>& open) noexcept {
     // 0. missed ticks: time moves on, and the muscle had the held stimulation
     // (bounded catch-up; more than max_missed_ticks is a fault below).
     const std::uint32_t elapsed = SafetySupervisor<Scalar>::elapsed_ticks(sample);
@@ -298,7 +312,10 @@ class HybridController {
     }
 
     // 3. scheduler (time runs on while faulted)
-    const ScheduleDecision decision = scheduler().decide(state_.scheduler, state_.tick, fatigue_for_scheduler);
+    ScheduleDecision decision = scheduler().decide(state_.scheduler, state_.tick, fatigue_for_scheduler);
+    const bool open_loop = config_.scheduler.type == SchedulerType::open_loop;
+    // Reported only: the motor when the table drives the motor and not the muscle.
+    if (open_loop && !(open.current_mA > Scalar(0)) && open.motor_torque_Nm != Scalar(0)) decision.mode = Mode::motor;
     cmd.mode = decision.mode;
     cmd.stage = decision.stage;
 
@@ -315,7 +332,7 @@ class HybridController {
       if (!blend) Pid<Scalar>::transfer(incoming_state(decision.mode), config_.transfer);
       state_.mode = decision.mode;
     }
-    if (blend) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
+    if (blend && !open_loop) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
 
     // 5. the leading loop only (both during a blend), then the supervisor's
     // limits; nothing integrates while faulted
@@ -323,7 +340,10 @@ class HybridController {
     if (!state_.safety.faulted()) {
       Scalar torque_Nm = Scalar(0);
       Scalar u_fes = Scalar(0);
-      if (decision.mode == Mode::motor && state_.handover != HandoverPhase::to_fes) {
+      if (open_loop) {
+        torque_Nm = open.motor_torque_Nm;
+        u_fes = u_of_current(config_.stimulator, open.current_mA);
+      } else if (decision.mode == Mode::motor && state_.handover != HandoverPhase::to_fes) {
         // The anti-windup sees the window the supervisor will apply; the
         // supervisor itself applies it (and says so in the status bits).
         const PidTerms<Scalar> y = motor_pid_.update(state_.motor_pid, cmd.error_rad, motor_rate, dt_s,

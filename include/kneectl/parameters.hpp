@@ -105,7 +105,8 @@ struct MuscleParams {
   }
 };
 
-// Current mapping of eq 4; only reported, the plant is driven by u.
+// Current mapping of eq 4: the controller's (u to current) and the simulated
+// patient's (delivered current to recruitment, ClosedLoopConfig::patient_stimulator).
 template <typename Scalar>
 struct StimulatorParams {
   Scalar threshold_current_mA = Scalar(18.1);

@@ -25,6 +25,10 @@ enum class SchedulerType : std::uint8_t {
   // μ̂ < μ_th, then the motor until μ̂ >= μ_rec, then FES again; no dwell, no
   // stages. Appended so the other values keep their C API codes.
   hysteresis,
+  // No loop: the caller's current and torque each tick (open_loop.hpp,
+  // HybridController::tick_open_loop; issue 21's identification protocol),
+  // bounded by the supervisor; without them, 0 mA and 0 N m. Appended likewise.
+  open_loop,
 };
 
 template <typename Scalar>
@@ -75,6 +79,8 @@ class PdtScheduler {
         return {Mode::motor, 0};
       case SchedulerType::hysteresis:
         return decide_hysteresis(state, fatigue_estimate);
+      case SchedulerType::open_loop:
+        return {Mode::fes, 0};  // no loop runs; HybridController::tick_open_loop reports the mode
       case SchedulerType::pdt:
         break;
     }

@@ -71,19 +71,23 @@ class KneePlant {
 
   // Anatomical flexion φ = π/2 − (θ + θ_eq) (spec §2).
   [[nodiscard]] Scalar flexion_rad(Scalar theta_rad) const noexcept {
-    return std::numbers::pi_v<Scalar> / Scalar(2) - (theta_rad + p_.shank.theta_eq_rad);
+    // π/2 as Scalar(π/2) (the same bits as pi_v<Scalar>/2 for float and
+    // double) so that a non-floating Scalar works too (ceres::Jet, knee_fit).
+    return Scalar(std::numbers::pi / 2) - (theta_rad + p_.shank.theta_eq_rad);
   }
 
   [[nodiscard]] TorqueBreakdown<Scalar> torques(const State& x) const noexcept {
+    using std::exp;  // found by ADL for other scalars (ceres::Jet in knee_fit)
+    using std::sin;
     const Scalar theta = x[state_index::theta];
     const Scalar psi = theta + p_.shank.theta_eq_rad;
     const Scalar phi = flexion_rad(theta);
     const Scalar phi_dot = -x[state_index::omega];
     const auto& d = p_.passive;
     const auto& c = p_.muscle;
-    const Scalar gravity = max_gravity_torque_Nm_ * std::sin(psi);
-    const Scalar passive = d.d1 * (phi - d.phi0_rad) + d.d2 * phi_dot + d.d3 * std::exp(d.d4 * phi) -
-                           d.d5 * std::exp(d.d6 * phi);
+    const Scalar gravity = max_gravity_torque_Nm_ * sin(psi);
+    const Scalar passive = d.d1 * (phi - d.phi0_rad) + d.d2 * phi_dot + d.d3 * exp(d.d4 * phi) -
+                           d.d5 * exp(d.d6 * phi);
     const Scalar fatigue = Scalar(1) - x[state_index::fatigue_deficit];
     const Scalar fes = (c.c2 * phi * phi + c.c1 * phi + c.c0) * (Scalar(1) + c.c3 * phi_dot) *
                        x[state_index::activation] * fatigue;

@@ -9,16 +9,38 @@ sweep(config_path, sweep_path, jobs=1, shard=(0, 1), overrides={})
     A sweep, as knee_sweep runs it: a dict of columns (numpy arrays for the
     numbers, lists of str for status and reason) and "failed".
 
+fit(config, trials=[...], fit=[...], validate=[...])
+    knee_fit in process (docs/identification.md): the report as a dict, the
+    same as knee_fit --report-json writes. Raises FitError on a bad trial or
+    key, ConfigError on a bad config.
+
 simulate and sweep release the GIL while they run. See docs/python.md.
 """
 import csv
 import io
+import json
 
 import numpy as np
 
+from . import _kneectl
 from ._kneectl import ConfigError, Controller, SweepError, run_sweep, simulate
 
-__all__ = ["ConfigError", "Controller", "SweepError", "simulate", "sweep", "run_sweep"]
+__all__ = ["ConfigError", "Controller", "SweepError", "simulate", "sweep", "run_sweep", "fit"]
+if hasattr(_kneectl, "FitError"):  # built with Ceres
+    FitError = _kneectl.FitError
+    __all__.append("FitError")
+
+
+def fit(config, trials, fit, validate=()):
+    """Fits the config keys `fit` to the recorded `trials` (CSV paths) as
+    knee_fit does; returns its report (the --report-json document) as a dict."""
+    if not hasattr(_kneectl, "run_fit"):
+        raise RuntimeError("kneectl was built without Ceres (libceres-dev): no fit()")
+    if isinstance(trials, (str, bytes)) or isinstance(fit, (str, bytes)):
+        raise TypeError("trials and fit are lists (of paths, of config keys)")
+    text = _kneectl.run_fit(str(config), [str(t) for t in trials], [str(k) for k in fit],
+                            [str(v) for v in validate])
+    return json.loads(text)
 
 _TEXT_COLUMNS = ("status", "reason")
 

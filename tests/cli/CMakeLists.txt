@@ -73,3 +73,15 @@ if(TARGET knee_rt)
     knee_rt_bad_input
     PROPERTIES LABELS knee_rt TIMEOUT 60)
 endif()
+
+# Issue 21: the open-loop scheduler, the current driving the patient, and
+# knee_fit end to end (where Ceres built it).
+if(TARGET knee_fit)
+  kneectl_add_gtest(knee_fit_tests knee_fit_test.cpp process.cpp)
+  add_dependencies(knee_fit_tests knee_fit)
+  target_link_libraries(knee_fit_tests PRIVATE kneectl_fit)
+  target_compile_definitions(knee_fit_tests PRIVATE
+    KNEE_FIT_PATH="$<TARGET_FILE:knee_fit>"
+    KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work_fit")
+endif()

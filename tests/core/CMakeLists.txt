@@ -3,6 +3,7 @@ kneectl_add_gtest(core_tests
   handover_test.cpp
   estimator_test.cpp
   observer_test.cpp
+  open_loop_test.cpp
   pid_antiwindup_test.cpp
   pid_test.cpp
   reference_test.cpp

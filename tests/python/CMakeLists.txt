@@ -5,6 +5,9 @@ set(_kneectl_py_env
   KNEE_SWEEP=$<TARGET_FILE:knee_sweep>
   KNEECTL_SOURCE_DIR=${PROJECT_SOURCE_DIR}
   WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work)
+if(TARGET knee_fit)  # kneectl.fit against knee_fit (issue 21)
+  list(APPEND _kneectl_py_env KNEE_FIT=$<TARGET_FILE:knee_fit>)
+endif()
 add_test(NAME python_module COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_kneectl.py -v)
 set_tests_properties(python_module PROPERTIES LABELS python ENVIRONMENT "${_kneectl_py_env}")
 add_test(NAME python_compare_strategies_example

@@ -9,6 +9,7 @@ Environment: KNEE_SIM, KNEE_SWEEP (the programs), KNEECTL_SOURCE_DIR, WORK_DIR.
 """
 import csv
 import io
+import json
 import os
 import subprocess
 import threading
@@ -146,6 +147,38 @@ class Sweep(unittest.TestCase):
         self.assertEqual(list(part["index"]), [1, 3, 5])
         with self.assertRaises(kneectl.SweepError):
             kneectl.sweep(PAPER, os.path.join(SRC, "config", "paper.yaml"))
+
+
+@unittest.skipUnless(os.environ.get("KNEE_FIT") and hasattr(kneectl, "FitError"), "built without Ceres")
+class Fit(unittest.TestCase):
+    """kneectl.fit() returns knee_fit's --report-json document (issue 21)."""
+
+    def test_equals_knee_fit_report(self):
+        os.makedirs(WORK, exist_ok=True)
+        ident = os.path.join(SRC, "config", "identification.yaml")
+        trial = os.path.join(WORK, "fit_trial.csv")
+        out = subprocess.run([os.environ["KNEE_SIM"], "--config", ident, "--set", "simulation.duration_s=20",
+                              "--set", "plant.passive.d2=3.5", "--set", "plant.muscle.activation_tau_s=0.3"],
+                             check=True, capture_output=True, text=True).stdout
+        with open(trial, "w") as f:
+            f.write(out)
+        keys = ["plant.passive.d2", "plant.muscle.activation_tau_s"]
+        report = os.path.join(WORK, "fit_report.json")
+        subprocess.run([os.environ["KNEE_FIT"], "--config", ident, "--trial", trial, "--fit", ",".join(keys),
+                        "--validate", trial, "--report-json", report], check=True, capture_output=True)
+        with open(report) as f:
+            cli = json.load(f)
+        py = kneectl.fit(ident, trials=[trial], fit=keys, validate=[trial])
+        for doc in (cli, py):
+            del doc["wall_time_s"]
+        self.assertEqual(py, cli)
+        self.assertAlmostEqual(py["parameters"][0]["value"], 3.5, places=6)
+        self.assertAlmostEqual(py["parameters"][1]["value"], 0.3, places=6)
+
+    def test_bad_trial_raises(self):
+        with self.assertRaises(kneectl.FitError):
+            kneectl.fit(os.path.join(SRC, "config", "identification.yaml"),
+                        trials=[os.path.join(SRC, "config", "paper.yaml")], fit=["plant.passive.d2"])
 
 
 if __name__ == "__main__":

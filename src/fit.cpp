@@ -1,0 +1,681 @@
+#include "fit.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <string_view>
+
+#include "config_loader.hpp"
+#include "kneectl/open_loop.hpp"
+#include "kneectl/plant.hpp"
+#include "kneectl/rk4.hpp"
+#include "scenario_config.hpp"
+
+namespace kneectl {
+
+namespace {
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+// A trial is read whole: a 1 h session at 100 Hz from knee_sim is ~75 MB.
+constexpr std::uintmax_t kMaxTrialBytes = std::uintmax_t{256} << 20;
+// Jet width: up to this many keys in one forward pass (the issue's 11 fit in one).
+constexpr int kJetStride = 12;
+constexpr std::size_t kMaxKeys = 24;
+// Each fitted key is start · e^q; q is bounded so a bad step cannot leave the
+// model's physical range: at most 3 times or a third of BASE's value.
+constexpr double kMaxLogStep = 1.0986122886681098;  // ln 3
+
+// The patient the replay runs: the plant, its eq 4 and the fit-only strength.
+template <typename T>
+struct Patient {
+  PlantParams<T> plant{};
+  StimulatorParams<T> stimulator{};
+  T strength = T(1);
+};
+
+enum class Field : std::uint8_t {
+  mass_kg, com_distance_m, inertia_kgm2,
+  phi0_rad, d1, d2, d3, d4, d5, d6,
+  c0, c1, c2, c3, strength, activation_tau_s, fatigue_tau_s, recovery_tau_s,
+  threshold_current_mA, saturation_current_mA,
+};
+
+struct KeyInfo {
+  const char* key;
+  Field field;
+};
+
+constexpr KeyInfo kKeys[] = {
+    {"plant.shank.mass_kg", Field::mass_kg},
+    {"plant.shank.com_distance_m", Field::com_distance_m},
+    {"plant.shank.inertia_kgm2", Field::inertia_kgm2},
+    {"plant.passive.phi0_rad", Field::phi0_rad},
+    {"plant.passive.d1", Field::d1},
+    {"plant.passive.d2", Field::d2},
+    {"plant.passive.d3", Field::d3},
+    {"plant.passive.d4", Field::d4},
+    {"plant.passive.d5", Field::d5},
+    {"plant.passive.d6", Field::d6},
+    {"plant.muscle.c0", Field::c0},
+    {"plant.muscle.c1", Field::c1},
+    {"plant.muscle.c2", Field::c2},
+    {"plant.muscle.c3", Field::c3},
+    {"plant.muscle.strength", Field::strength},
+    {"plant.muscle.activation_tau_s", Field::activation_tau_s},
+    {"plant.muscle.fatigue_tau_s", Field::fatigue_tau_s},
+    {"plant.muscle.recovery_tau_s", Field::recovery_tau_s},
+    {"plant.stimulator.threshold_current_mA", Field::threshold_current_mA},
+    {"plant.stimulator.saturation_current_mA", Field::saturation_current_mA},
+};
+
+template <typename T>
+T& field_of(Patient<T>& p, Field f) {
+  switch (f) {
+    case Field::mass_kg: return p.plant.shank.mass_kg;
+    case Field::com_distance_m: return p.plant.shank.com_distance_m;
+    case Field::inertia_kgm2: return p.plant.shank.inertia_kgm2;
+    case Field::phi0_rad: return p.plant.passive.phi0_rad;
+    case Field::d1: return p.plant.passive.d1;
+    case Field::d2: return p.plant.passive.d2;
+    case Field::d3: return p.plant.passive.d3;
+    case Field::d4: return p.plant.passive.d4;
+    case Field::d5: return p.plant.passive.d5;
+    case Field::d6: return p.plant.passive.d6;
+    case Field::c0: return p.plant.muscle.c0;
+    case Field::c1: return p.plant.muscle.c1;
+    case Field::c2: return p.plant.muscle.c2;
+    case Field::c3: return p.plant.muscle.c3;
+    case Field::strength: return p.strength;
+    case Field::activation_tau_s: return p.plant.muscle.dynamics.activation_tau_s;
+    case Field::fatigue_tau_s: return p.plant.muscle.dynamics.fatigue_tau_s;
+    case Field::recovery_tau_s: return p.plant.muscle.dynamics.recovery_tau_s;
+    case Field::threshold_current_mA: return p.stimulator.threshold_current_mA;
+    case Field::saturation_current_mA: return p.stimulator.saturation_current_mA;
+  }
+  return p.strength;  // unreachable: every Field is listed
+}
+
+template <typename T>
+Patient<T> cast_patient(const Patient<double>& b) {
+  Patient<T> p;
+  p.plant.shank = {T(b.plant.shank.mass_kg), T(b.plant.shank.com_distance_m), T(b.plant.shank.inertia_kgm2),
+                   T(b.plant.shank.gravity_mps2), T(b.plant.shank.theta_eq_rad)};
+  const PassiveParams<double>& d = b.plant.passive;
+  p.plant.passive = {T(d.phi0_rad), T(d.d1), T(d.d2), T(d.d3), T(d.d4), T(d.d5), T(d.d6)};
+  const MuscleParams<double>& c = b.plant.muscle;
+  p.plant.muscle.c0 = T(c.c0);
+  p.plant.muscle.c1 = T(c.c1);
+  p.plant.muscle.c2 = T(c.c2);
+  p.plant.muscle.c3 = T(c.c3);
+  p.plant.muscle.dynamics = {T(c.dynamics.activation_tau_s), T(c.dynamics.fatigue_tau_s),
+                             T(c.dynamics.recovery_tau_s), T(c.dynamics.mu_min)};
+  p.stimulator = {T(b.stimulator.threshold_current_mA), T(b.stimulator.saturation_current_mA)};
+  p.strength = T(b.strength);
+  return p;
+}
+
+// BASE with each fitted key at start · e^q (strength folded into c0–c2).
+template <typename T>
+Patient<T> patient_at(const Patient<double>& base, const std::vector<Field>& fields, const T* q) {
+  using std::exp;
+  Patient<T> p = cast_patient<T>(base);
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    T& f = field_of(p, fields[i]);
+    f = f * exp(q[i]);
+  }
+  p.plant.muscle.c0 = p.plant.muscle.c0 * p.strength;
+  p.plant.muscle.c1 = p.plant.muscle.c1 * p.strength;
+  p.plant.muscle.c2 = p.plant.muscle.c2 * p.strength;
+  return p;
+}
+
+struct Trial {
+  std::string file;
+  std::vector<double> theta_deg, current_mA, torque_Nm;
+  double omega0_rad_s = 0;
+};
+
+// The replay: the recorded current (through the patient's eq 4) and torque
+// held over each tick, RK4 as knee_sim integrates; residuals θ_model − θ
+// recorded in degrees at rows 1 … n−1 (row 0 is the initial state).
+template <typename T>
+bool replay(const Trial& tr, const Patient<double>& base, const std::vector<Field>& fields, const T* q, double dt_s,
+            std::uint32_t substeps, T* residuals) {
+  using std::isfinite;
+  const Patient<T> p = patient_at(base, fields, q);
+  const KneePlant<T> plant(p.plant);
+  PlantState<T> x = make_plant_state(T(tr.theta_deg[0] * kRadPerDeg), T(tr.omega0_rad_s), T(0), T(1));
+  const T span(dt_s);
+  const T rad_per_deg(kRadPerDeg);
+  for (std::size_t k = 0; k + 1 < tr.theta_deg.size(); ++k) {
+    const PlantInput<T> in{T(tr.torque_Nm[k]), u_of_current(p.stimulator, T(tr.current_mA[k]))};
+    x = rk4_integrate(x, span, substeps, [&plant, &in](const PlantState<T>& s) { return plant.derivative(s, in); });
+    if (!isfinite(x[state_index::theta])) return false;
+    residuals[k] = x[state_index::theta] / rad_per_deg - T(tr.theta_deg[k + 1]);
+  }
+  return true;
+}
+
+struct TrialResidual {
+  const Trial* trial;
+  const Patient<double>* base;
+  const std::vector<Field>* fields;
+  double dt_s;
+  std::uint32_t substeps;
+
+  template <typename T>
+  bool operator()(T const* const* params, T* residuals) const {
+    return replay(*trial, *base, *fields, params[0], dt_s, substeps, residuals);
+  }
+};
+
+// ---- trial files --------------------------------------------------------------
+
+std::string printable(std::string_view s, std::size_t max_chars = 40) {
+  std::string out;
+  for (const char c : s.substr(0, max_chars)) out += (c >= 0x20 && c < 0x7f) ? c : '?';
+  if (s.size() > max_chars) out += "...";
+  return "\"" + out + "\"";
+}
+
+[[noreturn]] void bad(const std::string& file, std::size_t line, const std::string& problem) {
+  throw FitInputError(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + problem);
+}
+
+std::vector<std::string_view> split(std::string_view row) {
+  std::vector<std::string_view> out;
+  for (;;) {
+    const std::size_t comma = row.find(',');
+    out.push_back(row.substr(0, comma));
+    if (comma == std::string_view::npos) return out;
+    row.remove_prefix(comma + 1);
+  }
+}
+
+// A knee_sim, knee_rt or Python CSV (or a lab system's with the same column
+// names): t_s, theta_deg, current_mA, tau_motor_Nm, optionally omega_deg_s,
+// one row per controller tick.
+Trial read_trial(const std::string& file, double rate_hz) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(file, ec);
+  if (ec) bad(file, 0, "cannot read the trial: " + ec.message());
+  if (size > kMaxTrialBytes) bad(file, 0, "larger than 256 MiB; expected one trial's CSV");
+  std::ifstream in(file, std::ios::binary);
+  std::string text(static_cast<std::size_t>(size), '\0');
+  if (!in.read(text.data(), static_cast<std::streamsize>(size))) bad(file, 0, "cannot read the trial");
+
+  Trial tr;
+  tr.file = file;
+  constexpr const char* kNeeded[] = {"t_s", "theta_deg", "current_mA", "tau_motor_Nm"};
+  std::array<std::size_t, 4> col{};
+  std::size_t omega_col = std::numeric_limits<std::size_t>::max();
+  std::size_t columns = 0;
+  std::size_t line = 0;
+  bool header = false;
+  double t_first = 0, t_last = 0;
+  const double dt_s = 1.0 / rate_hz;
+  for (std::size_t at = 0; at < text.size();) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    std::string_view row = std::string_view(text).substr(at, end - at);
+    at = end + 1;
+    ++line;
+    if (!row.empty() && row.back() == '\r') row.remove_suffix(1);
+    if (row.empty()) continue;
+    const std::vector<std::string_view> cells = split(row);
+    if (!header) {
+      for (std::size_t n = 0; n < 4; ++n) {
+        const auto it = std::find(cells.begin(), cells.end(), kNeeded[n]);
+        if (it == cells.end())
+          bad(file, line, std::string("expected a header with t_s, theta_deg, current_mA and tau_motor_Nm; no ") +
+                              kNeeded[n] + " in " + printable(row));
+        col[n] = static_cast<std::size_t>(it - cells.begin());
+      }
+      const auto omega = std::find(cells.begin(), cells.end(), "omega_deg_s");
+      if (omega != cells.end()) omega_col = static_cast<std::size_t>(omega - cells.begin());
+      columns = cells.size();
+      header = true;
+      continue;
+    }
+    if (cells.size() != columns)
+      bad(file, line, "expected " + std::to_string(columns) + " columns as in the header, got " +
+                          std::to_string(cells.size()));
+    double v[4] = {};
+    for (std::size_t n = 0; n < 4; ++n) {
+      const std::string_view x = cells[col[n]];
+      const auto r = std::from_chars(x.data(), x.data() + x.size(), v[n]);
+      if (x.empty() || r.ec != std::errc{} || r.ptr != x.data() + x.size() || !std::isfinite(v[n]))
+        bad(file, line, std::string(kNeeded[n]) + ": expected a finite number, got " + printable(x));
+    }
+    if (!(v[2] >= 0)) bad(file, line, "current_mA: expected a current >= 0, got " + printable(cells[col[2]]));
+    const std::size_t k = tr.theta_deg.size();
+    if (k == 0) {
+      t_first = v[0];
+      if (omega_col != std::numeric_limits<std::size_t>::max()) {
+        const std::string_view x = cells[omega_col];
+        double w = 0;
+        const auto r = std::from_chars(x.data(), x.data() + x.size(), w);
+        if (x.empty() || r.ec != std::errc{} || r.ptr != x.data() + x.size() || !std::isfinite(w))
+          bad(file, line, "omega_deg_s: expected a finite number, got " + printable(x));
+        tr.omega0_rad_s = w * kRadPerDeg;
+      }
+    } else {
+      if (!(v[0] > t_last)) bad(file, line, "t_s: time not increasing (" + printable(cells[col[0]]) + " after the previous row)");
+      const double expected = t_first + static_cast<double>(k) * dt_s;
+      if (std::abs(v[0] - expected) > 1e-6 * std::max(1.0, std::abs(expected)))
+        bad(file, line, "t_s: expected one row per tick of BASE's simulation.rate_hz (" + std::to_string(rate_hz) +
+                            " Hz, t = " + std::to_string(expected) + " s), got " + printable(cells[col[0]]));
+    }
+    t_last = v[0];
+    tr.theta_deg.push_back(v[1]);
+    tr.current_mA.push_back(v[2]);
+    tr.torque_Nm.push_back(v[3]);
+  }
+  if (!header) bad(file, 0, "empty; expected a CSV header with t_s, theta_deg, current_mA and tau_motor_Nm");
+  if (tr.theta_deg.size() < 2) bad(file, 0, "fewer than 2 rows; expected a recorded trial");
+  return tr;
+}
+
+// ---- the fit ------------------------------------------------------------------
+
+struct Residuals {
+  double sum_sq = 0, lag_sum = 0;
+  std::size_t n = 0;
+};
+
+Residuals residuals_at(const Trial& tr, const Patient<double>& base, const std::vector<Field>& fields,
+                       const std::vector<double>& q, double dt_s, std::uint32_t substeps, bool& finite) {
+  std::vector<double> r(tr.theta_deg.size() - 1);
+  finite = replay(tr, base, fields, q.data(), dt_s, substeps, r.data());
+  Residuals out;
+  if (!finite) return out;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    out.sum_sq += r[k] * r[k];
+    if (k > 0) out.lag_sum += r[k] * r[k - 1];
+  }
+  out.n = r.size();
+  return out;
+}
+
+std::string fmt(double v) {
+  if (!std::isfinite(v)) return "nan";
+  std::array<char, 32> buf{};
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  return std::string(buf.data(), r.ptr);
+}
+
+std::string fixed(double v, int digits) {
+  if (!std::isfinite(v)) return "nan";
+  std::array<char, 64> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.*g", digits, v);
+  return buf.data();
+}
+
+std::string json_number(double v) { return std::isfinite(v) ? fmt(v) : "null"; }
+
+std::string json_string(std::string_view s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      std::array<char, 8> buf{};
+      std::snprintf(buf.data(), buf.size(), "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+      out += buf.data();
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+const std::vector<std::string>& fittable_keys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> out;
+    for (const KeyInfo& k : kKeys) out.emplace_back(k.key);
+    return out;
+  }();
+  return keys;
+}
+
+FitReport fit(const FitRequest& request) {
+  const auto started = std::chrono::steady_clock::now();
+  FitReport report;
+  report.config_path = request.config_path;
+  const Scenario scenario = load_scenario(request.config_path, {});
+  if (request.trials.empty()) throw FitInputError("--trial: expected at least one trial");
+  if (request.keys.empty()) throw FitInputError("--fit: expected at least one config key");
+  if (request.keys.size() > kMaxKeys) throw FitInputError("--fit: at most " + std::to_string(kMaxKeys) + " keys");
+
+  Patient<double> base;
+  base.plant = scenario.loop.plant;
+  base.stimulator = scenario.plant_stimulator;
+  std::vector<Field> fields;
+  for (const std::string& key : request.keys) {
+    const auto it = std::find_if(std::begin(kKeys), std::end(kKeys), [&key](const KeyInfo& k) { return key == k.key; });
+    if (it == std::end(kKeys)) {
+      std::string list;
+      for (const KeyInfo& k : kKeys) list += (list.empty() ? "" : ", ") + std::string(k.key);
+      throw FitInputError("--fit " + key + ": not a fittable key; expected one of " + list);
+    }
+    if (std::find(fields.begin(), fields.end(), it->field) != fields.end())
+      throw FitInputError("--fit " + key + ": given twice");
+    Patient<double> start = base;
+    if (!(field_of(start, it->field) != 0.0))
+      throw FitInputError("--fit " + key + ": BASE's value is 0; the fit scales its start value, so give a start != 0");
+    fields.push_back(it->field);
+  }
+  const std::size_t n_keys = fields.size();
+
+  std::vector<Trial> trials, held_out;
+  for (const std::string& f : request.trials) trials.push_back(read_trial(f, scenario.rate_hz));
+  for (const std::string& f : request.validate) held_out.push_back(read_trial(f, scenario.rate_hz));
+
+  const double dt_s = 1.0 / scenario.rate_hz;
+  const std::uint32_t substeps = scenario.loop.substeps;
+  const std::vector<double> q0(n_keys, 0.0);
+  std::vector<double> q = q0;
+
+  ceres::Solver::Options options;
+  options.minimizer_type = ceres::TRUST_REGION;
+  options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 100;
+  // Far below what the data can tell (relative 1-sigma ~1e-4 at best), so a
+  // converged fit has stopped moving for good.
+  options.function_tolerance = 1e-10;
+  options.gradient_tolerance = 1e-12;
+  options.parameter_tolerance = 1e-8;
+  options.num_threads = 1;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+
+  // One residual block per trial, on q; `rows` limits each trial's rows.
+  const auto build = [&](ceres::Problem& problem, std::vector<Trial>& use) {
+    std::size_t n = 0;
+    for (const Trial& tr : use) {
+      auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
+          new TrialResidual{&tr, &base, &fields, dt_s, substeps});
+      cost->AddParameterBlock(static_cast<int>(n_keys));
+      cost->SetNumResiduals(static_cast<int>(tr.theta_deg.size() - 1));
+      problem.AddResidualBlock(cost, nullptr, q.data());
+      n += tr.theta_deg.size() - 1;
+    }
+    for (std::size_t i = 0; i < n_keys; ++i) {
+      problem.SetParameterLowerBound(q.data(), static_cast<int>(i), -kMaxLogStep);
+      problem.SetParameterUpperBound(q.data(), static_cast<int>(i), kMaxLogStep);
+    }
+    return n;
+  };
+  // Continuation: first the first half of each trial, then the whole. The
+  // start (BASE) may be far from the patient; fitted on everything at once,
+  // LM then has been seen to settle in a local minimum that the first half
+  // (fewer, earlier effects: threshold, recruitment, activation, the
+  // passive knee) steers it away from.
+  std::vector<Trial> halves = trials;
+  for (Trial& tr : halves) {
+    const std::size_t n = std::max<std::size_t>(2, tr.theta_deg.size() / 2);
+    tr.theta_deg.resize(n);
+    tr.current_mA.resize(n);
+    tr.torque_Nm.resize(n);
+  }
+  int stage_iterations = 0, stage_evaluations = 0;
+  {
+    ceres::Problem first;
+    build(first, halves);
+    ceres::Solver::Summary s1;
+    ceres::Solve(options, &first, &s1);
+    stage_iterations = s1.num_successful_steps + s1.num_unsuccessful_steps;
+    stage_evaluations = s1.num_residual_evaluations + s1.num_jacobian_evaluations;
+  }
+  ceres::Problem problem;
+  const std::size_t n_residuals = build(problem, trials);
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  report.converged = summary.termination_type == ceres::CONVERGENCE;
+  report.termination = summary.message;
+  report.iterations = stage_iterations + summary.num_successful_steps + summary.num_unsuccessful_steps;
+  report.evaluations = stage_evaluations + summary.num_residual_evaluations + summary.num_jacobian_evaluations;
+
+  // 1-σ: (JᵀJ)⁻¹ scaled by the residual variance (Ceres assumes unit-variance residuals).
+  const double dof = static_cast<double>(n_residuals > n_keys ? n_residuals - n_keys : 1);
+  const double variance = 2.0 * summary.final_cost / dof;
+  std::vector<double> cov(n_keys * n_keys, std::numeric_limits<double>::quiet_NaN());
+  {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.num_threads = 1;
+    ceres::Covariance covariance(co);
+    const std::vector<std::pair<const double*, const double*>> blocks{{q.data(), q.data()}};
+    if (covariance.Compute(blocks, &problem)) {
+      covariance.GetCovarianceBlock(q.data(), q.data(), cov.data());
+      for (double& c : cov) c *= variance;
+    } else {
+      report.warnings.push_back("the Jacobian at the optimum is rank deficient: some fitted keys are not "
+                                "identifiable from these trials (no 1-sigma)");
+    }
+  }
+  const Patient<double> fitted = patient_at(base, fields, q.data());
+  for (std::size_t i = 0; i < n_keys; ++i) {
+    FitParameter p;
+    p.key = request.keys[i];
+    Patient<double> start = base;
+    p.start = field_of(start, fields[i]);
+    p.value = p.start * std::exp(q[i]);
+    const double sigma_q = std::sqrt(cov[i * n_keys + i]);
+    p.sigma = std::abs(p.value) * sigma_q;  // value = start·e^q: dvalue = value·dq
+    p.rel_sigma = sigma_q;
+    report.parameters.push_back(p);
+  }
+  report.correlation.assign(n_keys, std::vector<double>(n_keys, std::numeric_limits<double>::quiet_NaN()));
+  for (std::size_t i = 0; i < n_keys; ++i)
+    for (std::size_t j = 0; j < n_keys; ++j)
+      report.correlation[i][j] = cov[i * n_keys + j] / std::sqrt(cov[i * n_keys + i] * cov[j * n_keys + j]);
+
+  // Residual statistics at the optimum, and the same trials with BASE's values.
+  Residuals all;
+  const auto trial_result = [&](const Trial& tr, Residuals* pool) {
+    FitTrialResult r;
+    r.file = tr.file;
+    r.rows = tr.theta_deg.size();
+    bool finite = true;
+    const Residuals at_fit = residuals_at(tr, base, fields, q, dt_s, substeps, finite);
+    r.rms_deg = finite ? std::sqrt(at_fit.sum_sq / static_cast<double>(at_fit.n)) : std::numeric_limits<double>::quiet_NaN();
+    if (pool != nullptr) {
+      pool->sum_sq += at_fit.sum_sq;
+      pool->lag_sum += at_fit.lag_sum;
+      pool->n += at_fit.n;
+    }
+    const Residuals at_start = residuals_at(tr, base, fields, q0, dt_s, substeps, finite);
+    r.start_rms_deg =
+        finite ? std::sqrt(at_start.sum_sq / static_cast<double>(at_start.n)) : std::numeric_limits<double>::quiet_NaN();
+    return r;
+  };
+  for (const Trial& tr : trials) report.trials.push_back(trial_result(tr, &all));
+  for (const Trial& tr : held_out) report.validate.push_back(trial_result(tr, nullptr));
+  report.residual_rms_deg = all.n > 0 ? std::sqrt(all.sum_sq / static_cast<double>(all.n)) : 0.0;
+  report.residual_lag1 = all.sum_sq > 0 ? all.lag_sum / all.sum_sq : 0.0;
+
+  // What the data cannot tell, and what the residuals say about the model.
+  if (!report.converged) report.warnings.push_back("no convergence: " + report.termination);
+  for (std::size_t i = 0; i < n_keys; ++i) {
+    const FitParameter& p = report.parameters[i];
+    if (p.rel_sigma > 0.2)
+      report.warnings.push_back(p.key + ": relative 1-sigma " + fixed(100 * p.rel_sigma, 3) +
+                                " % > 20 %: the trials hardly inform it");
+    for (std::size_t j = i + 1; j < n_keys; ++j)
+      if (std::abs(report.correlation[i][j]) > 0.95)
+        report.warnings.push_back(p.key + " and " + report.parameters[j].key + ": correlation " +
+                                  fixed(report.correlation[i][j], 4) + ": the trials cannot tell them apart");
+  }
+  // Not white: above 0.5 (the issue's rule), or above 0.1 when that is also
+  // more than 10 times white noise's spread of 1/sqrt(N). The second arm
+  // catches the issue's own mismatch case (mass +5 %, c3 +60 % left out:
+  // 0.28 at 0.3 deg noise, where LM absorbs part of it into the fitted keys);
+  // a right model gives ~0.005 (docs/identification.md).
+  const double white_spread = 1.0 / std::sqrt(static_cast<double>(std::max<std::size_t>(all.n, 1)));
+  if (report.residual_lag1 > 0.5 || (report.residual_lag1 > 0.1 && report.residual_lag1 > 10 * white_spread))
+    report.warnings.push_back("residuals not white: lag-1 autocorrelation " + fixed(report.residual_lag1, 3) +
+                              " (white noise: 0 +- " + fixed(white_spread, 2) +
+                              "): a model or protocol mismatch (a key left out of --fit may be wrong)");
+  const double threshold_mA = fitted.stimulator.threshold_current_mA;
+  for (const Trial& tr : trials) {
+    const auto above = std::count_if(tr.current_mA.begin(), tr.current_mA.end(), [&](double i) { return i > threshold_mA; });
+    if (above == 0)
+      report.warnings.push_back(tr.file + ": never stimulates above the threshold (" + fixed(threshold_mA, 4) +
+                                " mA): it cannot inform the muscle");
+    else if (static_cast<std::size_t>(above) == tr.current_mA.size())
+      report.warnings.push_back(tr.file + ": never rests (the current is above the threshold on every row): "
+                                "it cannot inform recovery or the passive knee");
+  }
+  report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return report;
+}
+
+std::string report_json(const FitReport& r) {
+  std::string o = "{\n  \"config\": " + json_string(r.config_path) + ",\n  \"parameters\": [";
+  for (std::size_t i = 0; i < r.parameters.size(); ++i) {
+    const FitParameter& p = r.parameters[i];
+    o += std::string(i ? "," : "") + "\n    {\"key\": " + json_string(p.key) + ", \"value\": " + json_number(p.value) +
+         ", \"start\": " + json_number(p.start) + ", \"sigma\": " + json_number(p.sigma) +
+         ", \"rel_sigma\": " + json_number(p.rel_sigma) + "}";
+  }
+  o += "\n  ],\n  \"correlation\": [";
+  for (std::size_t i = 0; i < r.correlation.size(); ++i) {
+    o += std::string(i ? "," : "") + "\n    [";
+    for (std::size_t j = 0; j < r.correlation[i].size(); ++j) o += (j ? ", " : "") + json_number(r.correlation[i][j]);
+    o += "]";
+  }
+  o += "\n  ],\n  \"residual_rms_deg\": " + json_number(r.residual_rms_deg) +
+       ",\n  \"residual_lag1_autocorrelation\": " + json_number(r.residual_lag1) + ",\n";
+  const auto trials = [&o](const char* name, const std::vector<FitTrialResult>& list) {
+    o += std::string("  \"") + name + "\": [";
+    for (std::size_t i = 0; i < list.size(); ++i)
+      o += std::string(i ? "," : "") + "\n    {\"file\": " + json_string(list[i].file) +
+           ", \"rows\": " + std::to_string(list[i].rows) + ", \"rms_deg\": " + json_number(list[i].rms_deg) +
+           ", \"start_rms_deg\": " + json_number(list[i].start_rms_deg) + "}";
+    o += list.empty() ? "],\n" : "\n  ],\n";
+  };
+  trials("trials", r.trials);
+  trials("validate", r.validate);
+  o += "  \"iterations\": " + std::to_string(r.iterations) + ",\n  \"evaluations\": " + std::to_string(r.evaluations) +
+       ",\n  \"wall_time_s\": " + json_number(r.wall_time_s) + ",\n  \"converged\": " +
+       (r.converged ? "true" : "false") + ",\n  \"termination\": " + json_string(r.termination) +
+       ",\n  \"warnings\": [";
+  for (std::size_t i = 0; i < r.warnings.size(); ++i) o += std::string(i ? "," : "") + "\n    " + json_string(r.warnings[i]);
+  o += r.warnings.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  return o;
+}
+
+std::string report_text(const FitReport& r) {
+  std::string o = "knee_fit: " + r.config_path + ": " + std::to_string(r.parameters.size()) + " keys from " +
+                  std::to_string(r.trials.size()) + " trial(s), " + (r.converged ? "converged" : "NOT converged") +
+                  " after " + std::to_string(r.iterations) + " iterations (" + std::to_string(r.evaluations) +
+                  " evaluations), " + fixed(r.wall_time_s, 3) + " s\n";
+  std::array<char, 256> line{};
+  std::snprintf(line.data(), line.size(), "  %-3s %-40s %14s %14s %12s %9s\n", "#", "key", "value", "start", "1-sigma",
+                "rel");
+  o += line.data();
+  for (std::size_t i = 0; i < r.parameters.size(); ++i) {
+    const FitParameter& p = r.parameters[i];
+    std::snprintf(line.data(), line.size(), "  %-3zu %-40s %14.8g %14.8g %12.4g %8.4f%%\n", i, p.key.c_str(), p.value,
+                  p.start, p.sigma, 100 * p.rel_sigma);
+    o += line.data();
+  }
+  o += "  correlation (row/column = # above):\n";
+  for (std::size_t i = 0; i < r.correlation.size(); ++i) {
+    std::snprintf(line.data(), line.size(), "  %-3zu", i);
+    o += line.data();
+    for (const double c : r.correlation[i]) {
+      std::snprintf(line.data(), line.size(), " %6.3f", c);
+      o += line.data();
+    }
+    o += "\n";
+  }
+  o += "  residual RMS " + fixed(r.residual_rms_deg, 5) + " deg, lag-1 autocorrelation " + fixed(r.residual_lag1, 4) + "\n";
+  for (const FitTrialResult& t : r.trials)
+    o += "  trial " + t.file + ": " + std::to_string(t.rows) + " rows, RMS " + fixed(t.rms_deg, 5) + " deg (BASE: " +
+         fixed(t.start_rms_deg, 5) + " deg)\n";
+  for (const FitTrialResult& t : r.validate)
+    o += "  validate " + t.file + ": " + std::to_string(t.rows) + " rows, RMS " + fixed(t.rms_deg, 5) +
+         " deg (BASE: " + fixed(t.start_rms_deg, 5) + " deg)\n";
+  o += "  warnings:" + std::string(r.warnings.empty() ? " none\n" : "\n");
+  for (const std::string& w : r.warnings) o += "  - " + w + "\n";
+  return o;
+}
+
+std::string patient_yaml(const FitReport& r, const std::string& out_path) {
+  namespace fs = std::filesystem;
+  const fs::path out_dir = fs::absolute(fs::path(out_path)).parent_path();
+  const std::string base = fs::absolute(fs::path(r.config_path)).lexically_normal().lexically_relative(out_dir).generic_string();
+  // section → (leaf, value, comment), in the plant's order.
+  std::map<std::string, std::vector<std::array<std::string, 3>>> sections;
+  const char* order[] = {"shank", "passive", "muscle", "stimulator"};
+  double strength = 1.0, strength_sigma = std::numeric_limits<double>::quiet_NaN();
+  for (const FitParameter& p : r.parameters) {
+    if (p.key == "plant.muscle.strength") {
+      strength = p.value;
+      strength_sigma = p.sigma;
+      continue;
+    }
+    const std::string rest = p.key.substr(std::string("plant.").size());
+    const std::size_t dot = rest.find('.');
+    sections[rest.substr(0, dot)].push_back({rest.substr(dot + 1), fmt(p.value),
+                                             "start " + fmt(p.start) + ", 1-sigma " + fixed(p.sigma, 3)});
+  }
+  if (strength != 1.0 || !std::isnan(strength_sigma)) {
+    // The strength is a fit-only factor: the file carries the scaled c0–c2
+    // (times any c0–c2 fitted alongside, as the replay multiplies them).
+    const Scenario s = load_scenario(r.config_path, {});
+    const MuscleParams<double>& m = s.loop.plant.muscle;
+    double c[3] = {m.c0, m.c1, m.c2};
+    for (const FitParameter& p : r.parameters) {
+      if (p.key == "plant.muscle.c0") c[0] = p.value;
+      if (p.key == "plant.muscle.c1") c[1] = p.value;
+      if (p.key == "plant.muscle.c2") c[2] = p.value;
+    }
+    auto& muscle = sections["muscle"];
+    for (int i = 0; i < 3; ++i) {
+      const std::string leaf = "c" + std::to_string(i);
+      std::erase_if(muscle, [&leaf](const auto& e) { return e[0] == leaf; });
+      muscle.push_back({leaf, fmt(c[i] * strength), "strength " + fmt(strength) + " (1-sigma " + fixed(strength_sigma, 3) +
+                                                        ") x " + fmt(c[i])});
+    }
+  }
+  std::string o = "# Fitted by knee_fit (issue 21, docs/identification.md) from:";
+  for (const FitTrialResult& t : r.trials) o += " " + t.file;
+  o += "\n# residual RMS " + fixed(r.residual_rms_deg, 4) + " deg, lag-1 autocorrelation " +
+       fixed(r.residual_lag1, 3) + (r.warnings.empty() ? ", no warnings" : ", " + std::to_string(r.warnings.size()) + " warning(s) (see the report)") +
+       ".\n# The fitted keys are the patient (plant.*) and the controller's model of it\n"
+       "# (controller.model.*); every other key is the base file's.\nextends: " +
+       base + "\n";
+  const auto write = [&](const std::string& indent, bool comments) {
+    for (const char* sec : order) {
+      const auto it = sections.find(sec);
+      if (it == sections.end()) continue;
+      o += indent + sec + ":\n";
+      for (const auto& [leaf, value, comment] : it->second)
+        o += indent + "  " + leaf + ": " + value + (comments ? "    # " + comment : std::string()) + "\n";
+    }
+  };
+  o += "plant:\n";
+  write("  ", true);
+  o += "controller:\n  model:\n";
+  write("    ", false);
+  return o;
+}
+
+}  // namespace kneectl

@@ -1,0 +1,78 @@
+// knee_fit's library (issue 21, docs/identification.md): learns a patient's
+// plant parameters from recorded trials. Each trial's recorded current and
+// motor torque drive the header-only plant open loop (replay), from the
+// trial's first angle at rest; Ceres' Levenberg–Marquardt fits the chosen
+// config keys to the recorded θ, with derivatives by automatic
+// differentiation (ceres::Jet through KneePlant<Scalar>), and
+// ceres::Covariance gives their 1-σ and correlations at the optimum.
+// Used by apps/knee_fit.cpp and the Python module (kneectl.fit). Not
+// real-time code: it allocates and throws.
+#pragma once
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace kneectl {
+
+// Bad input (a trial, a key, the base config): what() is the one line,
+// `A.csv:17: theta_deg: expected a finite number, got "nan"`. knee_fit exits 3.
+class FitInputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct FitRequest {
+  std::string config_path;                // BASE.yaml
+  std::vector<std::string> trials;        // fitted
+  std::vector<std::string> keys;          // --fit, config key paths (plant.*, plant.muscle.strength)
+  std::vector<std::string> validate;      // held out: RMS only
+};
+
+struct FitParameter {
+  std::string key;
+  double value = 0;      // fitted
+  double start = 0;      // BASE's value (1 for plant.muscle.strength)
+  double sigma = 0;      // 1-σ, from the Jacobian at the optimum (NaN when it cannot be had)
+  double rel_sigma = 0;  // sigma / |value|
+};
+
+struct FitTrialResult {
+  std::string file;
+  std::size_t rows = 0;
+  double rms_deg = 0;        // θ model − θ recorded, fitted parameters
+  double start_rms_deg = 0;  // the same with BASE's parameters
+};
+
+struct FitReport {
+  std::string config_path;
+  std::vector<FitParameter> parameters;
+  std::vector<std::vector<double>> correlation;  // parameters × parameters (NaN when unavailable)
+  double residual_rms_deg = 0;        // over every fitted trial's rows after the first
+  double residual_lag1 = 0;           // lag-1 autocorrelation of those residuals (within each trial)
+  std::vector<FitTrialResult> trials;
+  std::vector<FitTrialResult> validate;
+  int iterations = 0;
+  int evaluations = 0;  // residual + Jacobian evaluations
+  double wall_time_s = 0;
+  bool converged = false;
+  std::string termination;  // Ceres' message
+  std::vector<std::string> warnings;
+};
+
+// The keys --fit accepts (every other plant key stays at BASE's value).
+[[nodiscard]] const std::vector<std::string>& fittable_keys();
+
+// Throws FitInputError (bad trial, key or count) or ConfigError (BASE).
+[[nodiscard]] FitReport fit(const FitRequest& request);
+
+// The report as JSON (NaN as null) and as knee_fit's stdout table.
+[[nodiscard]] std::string report_json(const FitReport& report);
+[[nodiscard]] std::string report_text(const FitReport& report);
+
+// patient.yaml: `extends:` BASE relative to out_path's directory, then the
+// fitted keys under plant.* and controller.model.* (strength as scaled c0–c2).
+[[nodiscard]] std::string patient_yaml(const FitReport& report, const std::string& out_path);
+
+}  // namespace kneectl

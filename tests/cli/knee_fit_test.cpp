@@ -1,0 +1,348 @@
+// Issue 21: the open-loop scheduler and its table, the current driving the
+// patient, and knee_fit (the library and the real binary). Synthetic trials
+// come from the identification protocol (config/identification.yaml) run on a
+// hidden patient, with seeded Gaussian noise on theta_deg, as the issue's
+// targets are defined.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "config_loader.hpp"
+#include "csv_writer.hpp"
+#include "fit.hpp"
+#include "kneectl/closed_loop.hpp"
+#include "process.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using kneectl::Override;
+using kneectl::test::ProcessResult;
+using kneectl::test::run_process;
+
+const fs::path kSource = KNEECTL_SOURCE_DIR;
+const fs::path kWork = CLI_TEST_WORK_DIR;
+const std::string kIdentification = (kSource / "config" / "identification.yaml").string();
+const std::string kKneeFit = KNEE_FIT_PATH;
+constexpr double kKillAfterS = 300.0;  // a hang fails the test; not a timing check
+
+// The issue's 11 keys.
+const std::vector<std::string> kElevenKeys = {
+    "plant.passive.phi0_rad",        "plant.passive.d1",
+    "plant.passive.d2",              "plant.muscle.activation_tau_s",
+    "plant.stimulator.threshold_current_mA", "plant.stimulator.saturation_current_mA",
+    "plant.muscle.fatigue_tau_s",    "plant.muscle.recovery_tau_s",
+    "plant.shank.mass_kg",           "plant.muscle.c3",
+    "plant.muscle.strength"};
+
+// The hidden patient: 5–60 % from the paper's on each key (strength 0.8 as
+// c0–c2 x 0.8). The controller keeps the paper's eq 4 (what a lab believes).
+struct Truth {
+  const char* key;
+  double value;
+};
+const std::vector<Truth> kTruth = {
+    {"plant.passive.phi0_rad", 1.32},         {"plant.passive.d1", 2.6},
+    {"plant.passive.d2", 3.0},                {"plant.muscle.activation_tau_s", 0.2},
+    {"plant.stimulator.threshold_current_mA", 19.5}, {"plant.stimulator.saturation_current_mA", 52},
+    {"plant.muscle.fatigue_tau_s", 22},       {"plant.muscle.recovery_tau_s", 65},
+    {"plant.shank.mass_kg", 4.5},             {"plant.muscle.c3", 0.15},
+    {"plant.muscle.strength", 0.8}};
+
+std::vector<Override> truth_overrides(const std::vector<Truth>& truth) {
+  std::vector<Override> o;
+  for (const Truth& t : truth) {
+    if (std::string(t.key) == "plant.muscle.strength") {
+      o.push_back({"plant.muscle.c0", std::to_string(95.95 * t.value)});
+      o.push_back({"plant.muscle.c1", std::to_string(278.11 * t.value)});
+      o.push_back({"plant.muscle.c2", std::to_string(-139.05 * t.value)});
+    } else {
+      o.push_back({t.key, std::to_string(t.value)});
+    }
+  }
+  o.push_back({"controller.model.stimulator.threshold_current_mA", "18.1"});
+  o.push_back({"controller.model.stimulator.saturation_current_mA", "60"});
+  return o;
+}
+
+double truth_of(const std::string& key) {
+  for (const Truth& t : kTruth)
+    if (key == t.key) return std::string(t.key) == "plant.muscle.strength" ? t.value : std::stod(std::to_string(t.value));
+  return NAN;
+}
+
+// knee_sim's CSV of `config` with `overrides`, theta_deg plus N(0, noise_deg²).
+std::vector<kneectl::CsvRow> simulate(const std::string& config, const std::vector<Override>& overrides) {
+  const kneectl::Scenario s = kneectl::load_scenario(config, overrides);
+  kneectl::ClosedLoop<double> loop(s.loop);
+  std::vector<kneectl::CsvRow> rows;
+  loop.run([&rows](const kneectl::TickRecord<double>& r) { rows.push_back(kneectl::make_csv_row(r)); });
+  return rows;
+}
+
+std::string write_trial(const std::string& name, std::vector<kneectl::CsvRow> rows, double noise_deg,
+                        unsigned seed) {
+  fs::create_directories(kWork);
+  const std::string path = (kWork / name).string();
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, noise_deg);
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  {
+    kneectl::CsvWriter csv(f);
+    csv.write_header();
+    for (kneectl::CsvRow& r : rows) {
+      if (noise_deg > 0) r.theta_deg += noise(rng);
+      csv.write_row(r);
+    }
+  }
+  std::fclose(f);
+  return path;
+}
+
+std::string write_text(const std::string& name, const std::string& text) {
+  fs::create_directories(kWork);
+  const std::string path = (kWork / name).string();
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+ProcessResult knee_fit(const std::vector<std::string>& args) {
+  std::vector<std::string> argv{kKneeFit};
+  argv.insert(argv.end(), args.begin(), args.end());
+  return run_process(argv, kKillAfterS);
+}
+
+std::size_t count_lines(const std::string& s) {
+  std::size_t n = 0;
+  for (const char c : s) n += c == '\n' ? 1 : 0;
+  return n;
+}
+
+// ---- the open-loop scheduler ----------------------------------------------------
+
+TEST(OpenLoop, TableDrivesTheCurrentAndTheSupervisorStillBinds) {
+  // The paper patient under the protocol: the delivered current is the
+  // table's (within the caps), row by row, and the motor's torque likewise.
+  const std::vector<kneectl::CsvRow> rows = simulate(kIdentification, {});
+  ASSERT_EQ(rows.size(), 10001u);
+  EXPECT_EQ(rows[150].current_mA, 0.0);                 // 1.5 s: rest
+  EXPECT_NEAR(rows[250].current_mA, 18.5, 1e-12);       // 2.5 s: first step
+  EXPECT_NEAR(rows[3000].current_mA, 22.25, 1e-12);     // 30 s: fatigue hold
+  EXPECT_EQ(rows[6000].tau_motor_Nm, 8.0);              // 60 s: a motor step
+  EXPECT_NEAR(rows[9600].current_mA, 60.0, 1e-12);      // 96 s: a saturating tick
+  EXPECT_EQ(rows[9601].current_mA, 0.0);
+  for (const kneectl::CsvRow& r : rows) EXPECT_EQ(r.fault, 0) << r.t_s;
+
+  // A current that would lift the knee past theta_max: the range cut stops it.
+  const std::string table = write_text("strong.csv", "t_s,current_mA,tau_motor_Nm\n0,30,0\n");
+  const std::vector<kneectl::CsvRow> strong =
+      simulate(kIdentification, {{"controller.open_loop.table_file", table}, {"simulation.duration_s", "5"}});
+  bool cut = false;
+  for (const kneectl::CsvRow& r : strong) {
+    if ((r.status & kneectl::status::range_limited) != 0) cut = true;
+    if (r.theta_deg >= 75.0 && r.fault == 0) EXPECT_EQ(r.current_mA, 0.0) << r.t_s;
+  }
+  EXPECT_TRUE(cut);
+}
+
+TEST(OpenLoop, BadTablesNameFileAndLine) {
+  struct Case {
+    const char* name;
+    const char* text;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"back.csv", "t_s,current_mA,tau_motor_Nm\n0,0,0\n2,20,0\n1,20,0\n", "back.csv:4: expected times increasing"},
+      {"column.csv", "t_s,current_mA,tau_motor_Nm\n0,0,0\n1,20\n", "column.csv:3: expected 3 columns"},
+      {"nan.csv", "t_s,current_mA,tau_motor_Nm\n0,nan,0\n", "nan.csv:2: expected finite numbers"},
+      {"cap.csv", "t_s,current_mA,tau_motor_Nm\n0,61,0\n", "cap.csv:2: expected a current in [0, controller.safety.max_current_mA = 60]"},
+      {"torque.csv", "# a comment\nt_s,current_mA,tau_motor_Nm\n0,0,26\n", "torque.csv:3: expected a torque within"},
+      {"header.csv", "t_s,current,tau\n0,0,0\n", "header.csv:1: expected the header"},
+      {"empty.csv", "t_s,current_mA,tau_motor_Nm\n", "empty.csv: no rows"},
+  };
+  for (const Case& c : cases) {
+    const std::string path = write_text(c.name, c.text);
+    try {
+      static_cast<void>(kneectl::load_scenario(kIdentification, {{"controller.open_loop.table_file", path}}));
+      ADD_FAILURE() << c.name << " loaded";
+    } catch (const kneectl::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("controller.open_loop.table_file"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(OpenLoop, TheCurrentDrivesThePatient) {
+  // A patient whose threshold (25 mA) is above the table's 22 mA: the
+  // controller delivers 22 mA (its own eq 4 has I_t = 18.1), the patient's
+  // muscle is not recruited at all.
+  const std::string table = write_text("hold22.csv", "t_s,current_mA,tau_motor_Nm\n0,22,0\n");
+  const std::vector<Override> o = {{"controller.open_loop.table_file", table},
+                                   {"simulation.duration_s", "3"},
+                                   {"plant.stimulator.threshold_current_mA", "25"},
+                                   {"controller.model.stimulator.threshold_current_mA", "18.1"}};
+  const std::vector<kneectl::CsvRow> rows = simulate(kIdentification, o);
+  EXPECT_NEAR(rows.back().current_mA, 22.0, 1e-12);
+  for (const kneectl::CsvRow& r : rows) EXPECT_EQ(r.activation, 0.0) << r.t_s;
+  // The same patient threshold as the controller's: recruited, u = (22 − 18.1)/(60 − 18.1).
+  const std::vector<kneectl::CsvRow> same = simulate(kIdentification, {o[0], o[1]});
+  const double u = (22.0 - 18.1) / (60.0 - 18.1);
+  EXPECT_NEAR(same.back().activation, u, 1e-6);
+  // A lower patient saturation (40 mA): the same current recruits more.
+  const std::vector<kneectl::CsvRow> weak_sat = simulate(
+      kIdentification, {o[0], o[1], {"plant.stimulator.saturation_current_mA", "40"},
+                        {"controller.model.stimulator.saturation_current_mA", "60"}});
+  EXPECT_NEAR(weak_sat.back().activation, (22.0 - 18.1) / (40.0 - 18.1), 1e-6);
+}
+
+// ---- knee_fit: bad trials --------------------------------------------------------
+
+TEST(KneeFit, BadTrialsExit3WithNothingWritten) {
+  const std::string good = write_trial("good_short.csv", simulate(kIdentification, {{"simulation.duration_s", "3"}}), 0, 1);
+  std::ifstream in(good);
+  std::string header, row1, row2;
+  std::getline(in, header);
+  std::getline(in, row1);
+  std::getline(in, row2);
+  // Row 2 with its time (the first field) replaced.
+  const auto with_time = [&](const std::string& t) { return t + row2.substr(row2.find(',')); };
+  std::string nan_row = row2;
+  {
+    // theta_deg is the third column.
+    std::size_t a = nan_row.find(',');
+    a = nan_row.find(',', a + 1);
+    const std::size_t b = nan_row.find(',', a + 1);
+    nan_row = nan_row.substr(0, a + 1) + "nan" + nan_row.substr(b);
+  }
+  std::string junk(std::size_t{1} << 20, '\0');
+  std::mt19937 rng(7);
+  for (char& c : junk) c = static_cast<char>(rng() & 0xff);
+  struct Case {
+    const char* name;
+    std::string text;
+    const char* expect;
+  };
+  const Case cases[] = {
+      {"t_nan.csv", header + "\n" + row1 + "\n" + nan_row + "\n", "t_nan.csv:3: theta_deg: expected a finite number"},
+      {"t_back.csv", header + "\n" + row1 + "\n" + with_time("-0.01") + "\n", "t_back.csv:3: t_s: time not increasing"},
+      {"t_rate.csv", header + "\n" + row1 + "\n" + with_time("0.02") + "\n", "t_rate.csv:3: t_s: expected one row per tick"},
+      {"t_columns.csv", "t_s,theta_deg,current_mA\n0,0,0\n0.01,0,0\n", "t_columns.csv:1: expected a header with"},
+      {"t_empty.csv", "", "t_empty.csv: empty"},
+      {"t_junk.csv", junk, "t_junk.csv"},
+  };
+  for (const Case& c : cases) {
+    const std::string trial = write_text(c.name, c.text);
+    const std::string out = (kWork / "bad_out.yaml").string(), report = (kWork / "bad_report.json").string();
+    fs::remove(out);
+    fs::remove(report);
+    const ProcessResult r = knee_fit({"--config", kIdentification, "--trial", trial, "--fit", "plant.passive.d2",
+                                      "--out", out, "--report-json", report});
+    EXPECT_EQ(r.exit_code, 3) << c.name << ": " << r.err;
+    EXPECT_EQ(count_lines(r.err), 1u) << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+    EXPECT_FALSE(fs::exists(out)) << c.name;
+    EXPECT_FALSE(fs::exists(report)) << c.name;
+  }
+  // A key knee_fit does not fit: exit 3 naming it.
+  const ProcessResult r = knee_fit({"--config", kIdentification, "--trial", good, "--fit", "plant.shank.gravity_mps2"});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("plant.shank.gravity_mps2: not a fittable key"), std::string::npos) << r.err;
+}
+
+// ---- knee_fit: fits ----------------------------------------------------------------
+
+TEST(KneeFit, FromThePatientsOwnParametersItStaysPut) {
+  // Noise-free trial of the paper patient, started at the paper patient.
+  const std::string trial = write_trial("own.csv", simulate(kIdentification, {}), 0, 1);
+  kneectl::FitRequest request{kIdentification, {trial}, kElevenKeys, {}};
+  const kneectl::FitReport report = kneectl::fit(request);
+  EXPECT_TRUE(report.converged) << report.termination;
+  for (const kneectl::FitParameter& p : report.parameters)
+    EXPECT_NEAR(p.value, p.start, 1e-7 * std::abs(p.start)) << p.key;
+  EXPECT_LT(report.residual_rms_deg, 1e-8);
+}
+
+TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
+  const std::string trial = write_trial("hidden.csv", simulate(kIdentification, truth_overrides(kTruth)), 0.3, 21);
+  const std::string out = (kWork / "fitted" / "patient.yaml").string();
+  const std::string report_path = (kWork / "fitted" / "report.json").string();
+  fs::create_directories(kWork / "fitted");
+  std::vector<std::string> args{"--config", kIdentification, "--trial", trial, "--fit"};
+  std::string keys;
+  for (const std::string& k : kElevenKeys) keys += (keys.empty() ? "" : ",") + k;
+  args.push_back(keys);
+  const kneectl::FitReport report = kneectl::fit({kIdentification, {trial}, kElevenKeys, {}});
+  ASSERT_TRUE(report.converged) << report.termination;
+  // The residual is the noise: RMS ≈ 0.3° and white.
+  EXPECT_NEAR(report.residual_rms_deg, 0.3, 0.01);
+  EXPECT_LT(std::abs(report.residual_lag1), 0.05);
+  int within_3_sigma = 0;
+  for (const kneectl::FitParameter& p : report.parameters) {
+    const double truth = truth_of(p.key);
+    ASSERT_TRUE(std::isfinite(p.sigma)) << p.key;
+    if (std::abs(p.value - truth) <= 3 * p.sigma) ++within_3_sigma;
+    // Every key has moved from the start (5–60 % off) at least halfway to the truth.
+    EXPECT_LT(std::abs(p.value - truth), 0.5 * std::abs(truth - p.start)) << p.key;
+    std::printf("fit %-42s truth %-10g value %-12.8g error %+8.4f %% (%+.2f sigma)\n", p.key.c_str(), truth, p.value,
+                100 * (p.value - truth) / truth, (p.value - truth) / p.sigma);
+  }
+  EXPECT_GE(within_3_sigma, 10);
+
+  // The CLI gives the same fit, writes the patient, and knee_sim's loader reads it back.
+  args.insert(args.end(), {"--out", out, "--report-json", report_path});
+  const ProcessResult r = knee_fit(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("residual RMS"), std::string::npos);
+  const kneectl::Scenario fitted = kneectl::load_scenario(out, {});
+  for (const kneectl::FitParameter& p : report.parameters) {
+    if (p.key == "plant.passive.d1") {
+      EXPECT_EQ(fitted.loop.plant.passive.d1, p.value);
+      EXPECT_EQ(fitted.loop.controller.model.passive.d1, p.value);
+    }
+    if (p.key == "plant.muscle.fatigue_tau_s") {
+      EXPECT_EQ(fitted.loop.plant.muscle.dynamics.fatigue_tau_s, p.value);
+      EXPECT_EQ(fitted.loop.controller.model.muscle.dynamics.fatigue_tau_s, p.value);
+      EXPECT_EQ(fitted.loop.controller.observer.fatigue_tau_s, p.value);  // the observer follows the model
+    }
+    if (p.key == "plant.stimulator.saturation_current_mA") {
+      EXPECT_EQ(fitted.plant_stimulator.saturation_current_mA, p.value);
+      EXPECT_EQ(fitted.loop.controller.stimulator.saturation_current_mA, p.value);
+    }
+    if (p.key == "plant.muscle.strength") EXPECT_NEAR(fitted.loop.plant.muscle.c0, 95.95 * p.value, 1e-9);
+  }
+  std::ifstream json(report_path);
+  const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"residual_lag1_autocorrelation\""), std::string::npos);
+  EXPECT_NE(text.find("\"correlation\""), std::string::npos);
+}
+
+TEST(KneeFit, WronglyFixedKeysAreFlaggedAsNotWhite) {
+  // The truth's mass is +5 % and c3 +60 % from the paper's, but both are left
+  // out of --fit (held at the paper's): the residual shows it.
+  std::vector<Truth> truth = kTruth;
+  for (Truth& t : truth) {
+    if (std::string(t.key) == "plant.shank.mass_kg") t.value = 4.23 * 1.05;
+    if (std::string(t.key) == "plant.muscle.c3") t.value = 0.1 * 1.6;
+  }
+  const std::string trial = write_trial("mismatch.csv", simulate(kIdentification, truth_overrides(truth)), 0.3, 22);
+  std::vector<std::string> keys;
+  for (const std::string& k : kElevenKeys)
+    if (k != "plant.shank.mass_kg" && k != "plant.muscle.c3") keys.push_back(k);
+  const kneectl::FitReport report = kneectl::fit({kIdentification, {trial}, keys, {}});
+  std::printf("mismatch: residual RMS %.4f deg, lag-1 autocorrelation %.4f\n", report.residual_rms_deg,
+              report.residual_lag1);
+  bool flagged = false;
+  for (const std::string& w : report.warnings) flagged = flagged || w.find("residuals not white") != std::string::npos;
+  EXPECT_TRUE(flagged);
+  // Far outside white noise's 0 +- 1/sqrt(N) = 0.01.
+  EXPECT_GT(report.residual_lag1, 0.1);
+}
+
+}  // namespace
