@@ -389,6 +389,9 @@ FitReport fit(const FitRequest& request) {
   const std::vector<double> q0(n_keys, 0.0);
   std::vector<double> q = q0;
 
+  // Ceres reports through glog; its messages (e.g. a rank-deficient
+  // covariance) become the report's warnings instead of stderr lines.
+  FLAGS_minloglevel = 3;  // fatal only
   ceres::Solver::Options options;
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -403,28 +406,47 @@ FitReport fit(const FitRequest& request) {
   options.logging_type = ceres::SILENT;
   options.minimizer_progress_to_stdout = false;
 
-  // One residual block per trial, on q; `rows` limits each trial's rows.
-  const auto build = [&](ceres::Problem& problem, std::vector<Trial>& use) {
+  // A saturation current above every recorded current cannot be told from a
+  // stronger muscle (only their ratio is seen), and there LM has been seen to
+  // drift into a false minimum. When the trials reach BASE's I_s, the fit
+  // keeps I_s at or below their largest current.
+  double max_current_mA = 0;
+  for (const Trial& tr : trials)
+    for (const double i : tr.current_mA) max_current_mA = std::max(max_current_mA, i);
+  const double saturation_start_mA = base.stimulator.saturation_current_mA;
+  const auto upper_bound = [&](Field f) {
+    if (f == Field::saturation_current_mA && max_current_mA >= saturation_start_mA)
+      return std::min(kMaxLogStep, std::log(max_current_mA / saturation_start_mA));
+    return kMaxLogStep;
+  };
+  // One residual block per trial on the parameter vector `x` of the keys `use_fields`.
+  const auto build = [&](ceres::Problem& problem, const std::vector<Trial>& use, const std::vector<Field>& use_fields,
+                         std::vector<double>& x) {
     std::size_t n = 0;
     for (const Trial& tr : use) {
       auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
-          new TrialResidual{&tr, &base, &fields, dt_s, substeps});
-      cost->AddParameterBlock(static_cast<int>(n_keys));
+          new TrialResidual{&tr, &base, &use_fields, dt_s, substeps});
+      cost->AddParameterBlock(static_cast<int>(x.size()));
       cost->SetNumResiduals(static_cast<int>(tr.theta_deg.size() - 1));
-      problem.AddResidualBlock(cost, nullptr, q.data());
+      problem.AddResidualBlock(cost, nullptr, x.data());
       n += tr.theta_deg.size() - 1;
     }
-    for (std::size_t i = 0; i < n_keys; ++i) {
-      problem.SetParameterLowerBound(q.data(), static_cast<int>(i), -kMaxLogStep);
-      problem.SetParameterUpperBound(q.data(), static_cast<int>(i), kMaxLogStep);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      problem.SetParameterLowerBound(x.data(), static_cast<int>(i), -kMaxLogStep);
+      problem.SetParameterUpperBound(x.data(), static_cast<int>(i), upper_bound(use_fields[i]));
     }
     return n;
   };
-  // Continuation: first the first half of each trial, then the whole. The
-  // start (BASE) may be far from the patient; fitted on everything at once,
-  // LM then has been seen to settle in a local minimum that the first half
-  // (fewer, earlier effects: threshold, recruitment, activation, the
-  // passive knee) steers it away from.
+  // Continuation. The start (BASE) may be far from the patient, and fitted
+  // on everything at once LM has been seen to settle in a local minimum
+  // (saturation_current_mA above every recorded current, where only its
+  // ratio to the strength is seen, and recovery_tau_s at its bound). So:
+  // stage 1 fits the first half of each trial with saturation_current_mA and
+  // recovery_tau_s held at their starts (that half has no rest after
+  // stimulation and, in the protocol, no saturating current, so it cannot
+  // inform them); stage 2 adds the whole trials and saturation_current_mA,
+  // still holding recovery_tau_s (free, it ran to its bound while the
+  // strength settled); stage 3 fits every key from there.
   std::vector<Trial> halves = trials;
   for (Trial& tr : halves) {
     const std::size_t n = std::max<std::size_t>(2, tr.theta_deg.size() / 2);
@@ -432,17 +454,45 @@ FitReport fit(const FitRequest& request) {
     tr.current_mA.resize(n);
     tr.torque_Nm.resize(n);
   }
+  // Stages 1 and 2: a subset of the keys (held: left at the current values).
   int stage_iterations = 0, stage_evaluations = 0;
-  {
-    ceres::Problem first;
-    build(first, halves);
-    ceres::Solver::Summary s1;
-    ceres::Solve(options, &first, &s1);
-    stage_iterations = s1.num_successful_steps + s1.num_unsuccessful_steps;
-    stage_evaluations = s1.num_residual_evaluations + s1.num_jacobian_evaluations;
-  }
+  const auto stage = [&](const std::vector<Trial>& use, const std::vector<Field>& held) {
+    std::vector<Field> free_fields;
+    for (const Field f : fields)
+      if (std::find(held.begin(), held.end(), f) == held.end()) free_fields.push_back(f);
+    if (free_fields.empty()) return;
+    // The held keys enter as their current values through a shifted BASE.
+    Patient<double> shifted = base;
+    for (std::size_t i = 0; i < n_keys; ++i) {
+      if (std::find(held.begin(), held.end(), fields[i]) == held.end()) continue;
+      field_of(shifted, fields[i]) *= std::exp(q[i]);
+    }
+    std::vector<double> x;
+    for (std::size_t i = 0; i < n_keys; ++i)
+      if (std::find(held.begin(), held.end(), fields[i]) == held.end()) x.push_back(q[i]);
+    ceres::Problem problem;
+    for (const Trial& tr : use) {
+      auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
+          new TrialResidual{&tr, &shifted, &free_fields, dt_s, substeps});
+      cost->AddParameterBlock(static_cast<int>(x.size()));
+      cost->SetNumResiduals(static_cast<int>(tr.theta_deg.size() - 1));
+      problem.AddResidualBlock(cost, nullptr, x.data());
+    }
+    for (std::size_t j = 0; j < x.size(); ++j) {
+      problem.SetParameterLowerBound(x.data(), static_cast<int>(j), -kMaxLogStep);
+      problem.SetParameterUpperBound(x.data(), static_cast<int>(j), upper_bound(free_fields[j]));
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &problem, &summary);
+    stage_iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+    stage_evaluations += summary.num_residual_evaluations + summary.num_jacobian_evaluations;
+    for (std::size_t i = 0, j = 0; i < n_keys; ++i)
+      if (std::find(held.begin(), held.end(), fields[i]) == held.end()) q[i] = x[j++];
+  };
+  stage(halves, {Field::saturation_current_mA, Field::recovery_tau_s});
+  stage(trials, {Field::recovery_tau_s});
   ceres::Problem problem;
-  const std::size_t n_residuals = build(problem, trials);
+  const std::size_t n_residuals = build(problem, trials, fields, q);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   report.converged = summary.termination_type == ceres::CONVERGENCE;
@@ -513,6 +563,10 @@ FitReport fit(const FitRequest& request) {
   if (!report.converged) report.warnings.push_back("no convergence: " + report.termination);
   for (std::size_t i = 0; i < n_keys; ++i) {
     const FitParameter& p = report.parameters[i];
+    if (q[i] <= -kMaxLogStep + 1e-9 || q[i] >= upper_bound(fields[i]) - 1e-9)
+      report.warnings.push_back(p.key + ": at the fit's bound (" + fmt(p.value) +
+                                "; a third to 3 times BASE's value, I_s at most the largest recorded current): "
+                                "the optimum may lie beyond it");
     if (p.rel_sigma > 0.2)
       report.warnings.push_back(p.key + ": relative 1-sigma " + fixed(100 * p.rel_sigma, 3) +
                                 " % > 20 %: the trials hardly inform it");

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 #include <vector>
@@ -139,16 +140,21 @@ TEST(OpenLoop, TableDrivesTheCurrentAndTheSupervisorStillBinds) {
   EXPECT_EQ(rows[9601].current_mA, 0.0);
   for (const kneectl::CsvRow& r : rows) EXPECT_EQ(r.fault, 0) << r.t_s;
 
-  // A current that would lift the knee past theta_max: the range cut stops it.
-  const std::string table = write_text("strong.csv", "t_s,current_mA,tau_motor_Nm\n0,30,0\n");
+  // Currents that would lift the knee past clinical.yaml's theta_max of 75°
+  // (slowly, or the speed limit would latch first): the range cut stops them.
+  const std::string table =
+      write_text("strong.csv", "t_s,current_mA,tau_motor_Nm\n0,20,0\n1.5,21,0\n3,22,0\n4.5,23,0\n6,24,0\n");
   const std::vector<kneectl::CsvRow> strong =
-      simulate(kIdentification, {{"controller.open_loop.table_file", table}, {"simulation.duration_s", "5"}});
+      simulate(kIdentification, {{"controller.open_loop.table_file", table}, {"simulation.duration_s", "10"}});
   bool cut = false;
   for (const kneectl::CsvRow& r : strong) {
     if ((r.status & kneectl::status::range_limited) != 0) cut = true;
-    if (r.theta_deg >= 75.0 && r.fault == 0) EXPECT_EQ(r.current_mA, 0.0) << r.t_s;
+    if (r.theta_deg >= 75.0 && r.fault == 0) {
+      EXPECT_EQ(r.current_mA, 0.0) << r.t_s;
+    }
   }
   EXPECT_TRUE(cut);
+  for (const kneectl::CsvRow& r : strong) EXPECT_EQ(r.fault, 0) << r.t_s;
 }
 
 TEST(OpenLoop, BadTablesNameFileAndLine) {
@@ -192,13 +198,19 @@ TEST(OpenLoop, TheCurrentDrivesThePatient) {
   for (const kneectl::CsvRow& r : rows) EXPECT_EQ(r.activation, 0.0) << r.t_s;
   // The same patient threshold as the controller's: recruited, u = (22 − 18.1)/(60 − 18.1).
   const std::vector<kneectl::CsvRow> same = simulate(kIdentification, {o[0], o[1]});
+  // α(t) = u (1 − e^(−t/T_a)) at t = 3 s (eq 6 from rest), to RK4's accuracy.
+  const double rise = 1.0 - std::exp(-3.0 / 0.26);
   const double u = (22.0 - 18.1) / (60.0 - 18.1);
-  EXPECT_NEAR(same.back().activation, u, 1e-6);
-  // A lower patient saturation (40 mA): the same current recruits more.
-  const std::vector<kneectl::CsvRow> weak_sat = simulate(
-      kIdentification, {o[0], o[1], {"plant.stimulator.saturation_current_mA", "40"},
+  EXPECT_NEAR(same.back().activation, u * rise, 1e-8);
+  // A lower patient saturation (40 mA): the same current recruits more
+  // (19.5 mA here, so that the stronger pull stays under the speed limit).
+  const std::string low = write_text("hold195.csv", "t_s,current_mA,tau_motor_Nm\n0,19.5,0\n");
+  const std::vector<kneectl::CsvRow> low_sat = simulate(
+      kIdentification, {{"controller.open_loop.table_file", low}, o[1], {"plant.stimulator.saturation_current_mA", "40"},
                         {"controller.model.stimulator.saturation_current_mA", "60"}});
-  EXPECT_NEAR(weak_sat.back().activation, (22.0 - 18.1) / (40.0 - 18.1), 1e-6);
+  EXPECT_NEAR(low_sat.back().current_mA, 19.5, 1e-12);
+  EXPECT_EQ(low_sat.back().fault, 0);
+  EXPECT_NEAR(low_sat.back().activation, (19.5 - 18.1) / (40.0 - 18.1) * rise, 1e-8);
 }
 
 // ---- knee_fit: bad trials --------------------------------------------------------
@@ -272,12 +284,7 @@ TEST(KneeFit, FromThePatientsOwnParametersItStaysPut) {
 TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
   const std::string trial = write_trial("hidden.csv", simulate(kIdentification, truth_overrides(kTruth)), 0.3, 21);
   const std::string out = (kWork / "fitted" / "patient.yaml").string();
-  const std::string report_path = (kWork / "fitted" / "report.json").string();
   fs::create_directories(kWork / "fitted");
-  std::vector<std::string> args{"--config", kIdentification, "--trial", trial, "--fit"};
-  std::string keys;
-  for (const std::string& k : kElevenKeys) keys += (keys.empty() ? "" : ",") + k;
-  args.push_back(keys);
   const kneectl::FitReport report = kneectl::fit({kIdentification, {trial}, kElevenKeys, {}});
   ASSERT_TRUE(report.converged) << report.termination;
   // The residual is the noise: RMS ≈ 0.3° and white.
@@ -295,11 +302,11 @@ TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
   }
   EXPECT_GE(within_3_sigma, 10);
 
-  // The CLI gives the same fit, writes the patient, and knee_sim's loader reads it back.
-  args.insert(args.end(), {"--out", out, "--report-json", report_path});
-  const ProcessResult r = knee_fit(args);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("residual RMS"), std::string::npos);
+  // The patient file: plant.* and controller.model.* carry the fit, and
+  // knee_sim's loader reads it back.
+  {
+    std::ofstream(out) << kneectl::patient_yaml(report, out);
+  }
   const kneectl::Scenario fitted = kneectl::load_scenario(out, {});
   for (const kneectl::FitParameter& p : report.parameters) {
     if (p.key == "plant.passive.d1") {
@@ -315,8 +322,41 @@ TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
       EXPECT_EQ(fitted.plant_stimulator.saturation_current_mA, p.value);
       EXPECT_EQ(fitted.loop.controller.stimulator.saturation_current_mA, p.value);
     }
-    if (p.key == "plant.muscle.strength") EXPECT_NEAR(fitted.loop.plant.muscle.c0, 95.95 * p.value, 1e-9);
+    if (p.key == "plant.muscle.strength") {
+      EXPECT_NEAR(fitted.loop.plant.muscle.c0, 95.95 * p.value, 1e-9);
+    }
   }
+}
+
+TEST(KneeFit, CliWritesReportAndPatientThatLoads) {
+  // A short trial of a patient with other d2 and T_a; two keys (quick).
+  const std::string trial = write_trial(
+      "short.csv",
+      simulate(kIdentification, {{"simulation.duration_s", "20"}, {"plant.passive.d2", "3.5"},
+                                 {"plant.muscle.activation_tau_s", "0.3"}}),
+      0, 1);
+  fs::create_directories(kWork / "cli");
+  const std::string out = (kWork / "cli" / "patient.yaml").string();
+  const std::string report_path = (kWork / "cli" / "report.json").string();
+  fs::remove(out);
+  const ProcessResult r = knee_fit({"--config", kIdentification, "--trial", trial, "--fit",
+                                    "plant.passive.d2,plant.muscle.activation_tau_s", "--validate", trial, "--out",
+                                    out, "--report-json", report_path});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  EXPECT_NE(r.out.find("residual RMS"), std::string::npos);
+  EXPECT_NE(r.out.find("validate "), std::string::npos);
+  const kneectl::Scenario fitted = kneectl::load_scenario(out, {});
+  EXPECT_NEAR(fitted.loop.plant.passive.d2, 3.5, 1e-6);
+  EXPECT_NEAR(fitted.loop.controller.model.passive.d2, 3.5, 1e-6);
+  EXPECT_NEAR(fitted.loop.plant.muscle.dynamics.activation_tau_s, 0.3, 1e-6);
+  EXPECT_EQ(fitted.loop.plant.passive.d1, 2.0);  // not fitted: BASE's
+  std::ifstream head(out);
+  std::string line;
+  while (std::getline(head, line) && line.rfind('#', 0) == 0) {
+  }
+  EXPECT_EQ(line.rfind("extends: ", 0), 0u) << line;
+  EXPECT_FALSE(fs::path(line.substr(9)).is_absolute()) << line;
   std::ifstream json(report_path);
   const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("\"residual_lag1_autocorrelation\""), std::string::npos);
