@@ -482,8 +482,12 @@ FitReport fit(const FitRequest& request) {
       problem.SetParameterLowerBound(x.data(), static_cast<int>(j), -kMaxLogStep);
       problem.SetParameterUpperBound(x.data(), static_cast<int>(j), upper_bound(free_fields[j]));
     }
+    // Only a start for the next stage: a coarse optimum is enough.
+    ceres::Solver::Options coarse = options;
+    coarse.function_tolerance = 1e-6;
+    coarse.parameter_tolerance = 1e-5;
     ceres::Solver::Summary summary;
-    ceres::Solve(options, &problem, &summary);
+    ceres::Solve(coarse, &problem, &summary);
     stage_iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     stage_evaluations += summary.num_residual_evaluations + summary.num_jacobian_evaluations;
     for (std::size_t i = 0, j = 0; i < n_keys; ++i)
