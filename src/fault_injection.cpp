@@ -70,8 +70,22 @@ bool FaultInjector::clear_fault_at(std::uint64_t tick) noexcept {
   return c_.clear_fault_tick && tick == *c_.clear_fault_tick;
 }
 
+StimulatorFault FaultInjector::stimulator_fault_at(std::uint64_t tick) noexcept {
+  if (c_.electrode_error_tick && tick == *c_.electrode_error_tick) return StimulatorFault::electrode_error;
+  if (c_.link_lost_tick && tick == *c_.link_lost_tick) return StimulatorFault::link_lost;
+  return StimulatorFault::none;
+}
+
+bool FaultInjector::stimulator_off(std::uint64_t tick) const noexcept {
+  return (c_.electrode_error_tick && tick >= *c_.electrode_error_tick) ||
+         (c_.link_lost_tick && tick >= *c_.link_lost_tick);
+}
+
 PlantInput<double> FaultInjector::actuate(std::uint64_t tick, const PlantInput<double>& commanded) noexcept {
   PlantInput<double> u = commanded;
+  // An electrode off or a stopped device: nothing reaches the muscle,
+  // whatever was commanded (the controller commands 0 from the same tick).
+  if (stimulator_off(tick)) u.u_fes = 0.0;
   if (!u_delay_line_.empty()) {
     u.u_fes = u_delay_line_[delay_head_];
     u_delay_line_[delay_head_] = commanded.u_fes;

@@ -30,6 +30,10 @@ struct FaultConfig {
   double disturbance_Nm = 0.0;                      // external torque on the knee …
   std::uint64_t disturbance_from_tick = 0;          // … from this tick on
   std::optional<std::uint64_t> clear_fault_tick;   // clear_fault() is called before this tick
+  // The stimulator (issue 22): from this tick no stimulation reaches the
+  // muscle, and the fault is reported to the controller before the tick.
+  std::optional<std::uint64_t> electrode_error_tick;
+  std::optional<std::uint64_t> link_lost_tick;
 
   // The most ticks of delay the delay line holds (1 s at 100 Hz).
   static constexpr std::uint64_t kMaxDelayTicks = 100;
@@ -42,10 +46,12 @@ class FaultInjector {
   SensorSample<double> sense(std::uint64_t tick, const PlantState<double>& x) noexcept;
   bool skip_tick(std::uint64_t tick) noexcept;
   bool clear_fault_at(std::uint64_t tick) noexcept;
+  StimulatorFault stimulator_fault_at(std::uint64_t tick) noexcept;
   PlantInput<double> actuate(std::uint64_t tick, const PlantInput<double>& commanded) noexcept;
 
  private:
   double gaussian() noexcept;
+  bool stimulator_off(std::uint64_t tick) const noexcept;
 
   FaultConfig c_;
   std::uint64_t rng_state_;

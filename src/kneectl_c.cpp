@@ -26,6 +26,8 @@ constexpr std::uint32_t initialized_magic = 0x4B4E4545u;  // "KNEE"
 // (the reference config's pointer to a caller-owned table) took it to
 // 1000 B, leaving 24 B, which is this reserve. The next growth past it means
 // a larger KNEECTL_CONTROLLER_STORAGE_BYTES and a new KNEECTL_API_VERSION.
+// Issue 22's stimulation config, current slew limit and pulse limiter took
+// it to 1048 B: the storage is 1280 B from API version 2 (232 B reserve).
 constexpr std::size_t storage_reserve_bytes = 24;
 static_assert(sizeof(Controller) <= KNEECTL_CONTROLLER_STORAGE_BYTES,
               "KNEECTL_CONTROLLER_STORAGE_BYTES too small for HybridController<float>");
@@ -43,7 +45,7 @@ static_assert(sizeof(kneectl::ControllerState<float>) <= 256, "controller run st
 // (AAPCS Cortex-M, x86-64, AArch64: uint64_t 8-aligned); the structs have no
 // interior padding. A change here is an ABI change: append fields only and
 // bump KNEECTL_API_VERSION.
-static_assert(KNEECTL_API_VERSION == 1u, "layout below is API version 1");
+static_assert(KNEECTL_API_VERSION == 2u, "layout below is API version 2 (v1 + issue 22: storage 1280 B)");
 #define KNEECTL_AT(type, field, offset) static_assert(offsetof(type, field) == (offset), #type "." #field)
 static_assert(sizeof(kneectl_reference_params) == 28);
 KNEECTL_AT(kneectl_reference_params, type, 0);
@@ -169,6 +171,15 @@ static_assert(KNEECTL_FAULT_THETA_OUT_OF_RANGE == code(FaultCause::theta_out_of_
 static_assert(KNEECTL_FAULT_SPEED_LIMIT == code(FaultCause::speed_limit));
 static_assert(KNEECTL_FAULT_OUTPUT_NOT_FINITE == code(FaultCause::output_not_finite));
 static_assert(KNEECTL_FAULT_ESTIMATE_NOT_FINITE == code(FaultCause::estimate_not_finite));
+static_assert(KNEECTL_FAULT_STIMULATOR == code(FaultCause::stimulator));
+static_assert(KNEECTL_STATUS_DEGRADED == st::degraded);
+static_assert(KNEECTL_STATUS_PULSE_LIMITED == st::pulse_limited);
+static_assert(KNEECTL_STATUS_CURRENT_RATE_LIMITED == st::current_rate_limited);
+static_assert(KNEECTL_STIM_FAULT_ELECTRODE_ERROR == static_cast<int>(kneectl::StimulatorFault::electrode_error));
+static_assert(KNEECTL_STIM_FAULT_LINK_LOST == static_cast<int>(kneectl::StimulatorFault::link_lost));
+static_assert(KNEECTL_STIM_FAULT_BAD_REPLY == static_cast<int>(kneectl::StimulatorFault::bad_reply));
+static_assert(KNEECTL_STIM_FAULT_DEVICE_ERROR == static_cast<int>(kneectl::StimulatorFault::device_error));
+static_assert(sizeof(kneectl_stimulation) == 24);
 static_assert(KNEECTL_MODE_MOTOR == static_cast<int>(kneectl::Mode::motor));
 static_assert(KNEECTL_MODE_FES == static_cast<int>(kneectl::Mode::fes));
 static_assert(KNEECTL_REFERENCE_RAMP_HOLD == static_cast<int>(kneectl::ReferenceType::ramp_hold));
@@ -711,6 +722,43 @@ kneectl_error kneectl_seed_fatigue_estimate(kneectl_controller* ctrl, float mu, 
   if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
   if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
   return controller_of(ctrl)->seed_fatigue_estimate(mu, activation) ? KNEECTL_OK : KNEECTL_ERROR_OUT_OF_RANGE;
+}
+
+kneectl_error kneectl_stimulation_of(const kneectl_controller* ctrl, const kneectl_command* command,
+                                     kneectl_stimulation* pulse) {
+  if (ctrl == nullptr || command == nullptr || pulse == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  const kneectl::BiphasicPulse<float> p = controller_of(ctrl)->config().stimulation.pulse(command->current_mA);
+  pulse->channel = p.channel;
+  pulse->ramp_pulses = p.ramp_pulses;
+  pulse->current_mA = p.current_mA;
+  pulse->pulse_width_us = p.pulse_width_us;
+  pulse->interphase_us = p.interphase_us;
+  pulse->period_ms = p.period_ms;
+  return KNEECTL_OK;
+}
+
+kneectl_error kneectl_report_stimulator_fault(kneectl_controller* ctrl, uint32_t cause) {
+  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (cause < KNEECTL_STIM_FAULT_ELECTRODE_ERROR || cause > KNEECTL_STIM_FAULT_DEVICE_ERROR)
+    return KNEECTL_ERROR_OUT_OF_RANGE;
+  controller_of(ctrl)->report_stimulator_fault(static_cast<kneectl::StimulatorFault>(cause));
+  return KNEECTL_OK;
+}
+
+kneectl_error kneectl_stimulator_fault(const kneectl_controller* ctrl, uint32_t* cause) {
+  if (ctrl == nullptr || cause == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  *cause = static_cast<std::uint32_t>(controller_of(ctrl)->stimulator_fault());
+  return KNEECTL_OK;
+}
+
+kneectl_error kneectl_clear_stimulator_fault(kneectl_controller* ctrl) {
+  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  controller_of(ctrl)->clear_stimulator_fault();
+  return KNEECTL_OK;
 }
 
 }  // extern "C"

@@ -69,7 +69,8 @@ bool Scenario::has_faults() const noexcept {
   const FaultConfig& f = faults;
   return f.noise_rad > 0.0 || f.quantisation_rad > 0.0 || f.stuck_from_tick || f.frozen_from_tick ||
          f.dropout_from_tick || f.spike_tick || f.missed_from_tick || f.fes_delay_ticks > 0 ||
-         f.disturbance_Nm != 0.0 || f.clear_fault_tick;
+         f.disturbance_Nm != 0.0 || f.clear_fault_tick ||
+         f.electrode_error_tick || f.link_lost_tick;
 }
 
 }  // namespace kneectl

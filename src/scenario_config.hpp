@@ -54,12 +54,15 @@ struct Scenario {
   StimulatorParams<double> plant_stimulator{};
   // controller.safety.max_torque_rate_Nm_s as given; absent = no slew limit.
   std::optional<double> max_torque_rate_Nm_s;
+  // controller.safety.max_current_rate_mA_s as given; absent = no slew limit.
+  std::optional<double> max_current_rate_mA_s;
   // controller.{motor,fes}_pid.integral_min/max as given; absent = no clamp.
   std::optional<double> motor_integral_min, motor_integral_max, fes_integral_min, fes_integral_max;
   // The faults: block, its times in seconds as given; the loader turns them
   // into `faults`' ticks.
   struct FaultSeconds {
     std::optional<double> stuck_from_s, frozen_from_s, dropout_from_s, spike_at_s, missed_from_s, clear_fault_at_s;
+    std::optional<double> electrode_error_at_s, link_lost_at_s;  // faults.stimulator.*
     double dropout_s = 0.0;
     double fes_delay_s = 0.0;
     double disturbance_from_s = 0.0;

@@ -115,6 +115,9 @@ void kneectl_hal_write_stimulation(float current_mA, float level) {
   g_act.level = level;
 }
 
+// The simulated stimulator on this board cannot fail.
+uint32_t kneectl_hal_read_stimulator_status(void) { return 0; }
+
 void kneectl_hal_enable_outputs(void) { g_act.enabled = true; }
 
 void kneectl_hal_disable_outputs(void) {

@@ -122,6 +122,11 @@ extern "C" void SysTick_Handler() {
   sample.missed_ticks = missed;
   sample.emergency_stop = angle.emergency_stop;
 
+  // The stimulator's own report (issue 22): latched by the controller, which
+  // gives 0 mA from this tick and hands the knee to the motor.
+  if (const std::uint32_t stim = kneectl_hal_read_stimulator_status(); stim != 0u)
+    static_cast<void>(kneectl_report_stimulator_fault(&g_controller, stim));
+
   // 3. controller + supervisor
   const std::uint32_t c0 = kneectl_hal_cycles();
   const kneectl_error rc = kneectl_tick_sample(&g_controller, &sample, &g_command);

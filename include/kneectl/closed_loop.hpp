@@ -130,6 +130,12 @@ class ClosedLoop {
         sample.missed_ticks = missed_ticks;
         missed_ticks = 0;
         if (path.clear_fault_at(k)) static_cast<void>(controller_.clear_fault(sample));
+        // A path that knows a stimulator (a fault injector, a device driver)
+        // reports its faults before the tick that must act on them.
+        if constexpr (requires { path.stimulator_fault_at(k); }) {
+          const StimulatorFault f = path.stimulator_fault_at(k);
+          if (f != StimulatorFault::none) controller_.report_stimulator_fault(f);
+        }
         cmd = config_.fatigue_source == FatigueSource::plant ? controller_.tick(sample, fatigue_of(x))
                                                              : controller_.tick(sample);
       }

@@ -48,6 +48,8 @@ struct ControllerConfig {
   // the observer's open-loop μ̂ (the paper). On, it runs on `model`, and its
   // μ̂ (and strength) replace the observer's everywhere the controller uses them.
   FatigueEstimatorConfig<Scalar> estimator{};
+  // The pulse a current becomes and its limits (stimulation.hpp; issue 22).
+  StimulationConfig<Scalar> stimulation{};
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     if (!detail::positive_finite(rate_hz)) return {"rate_hz", "a finite number > 0"};
@@ -87,6 +89,8 @@ struct ControllerConfig {
     // Below the threshold eq 4 cannot produce any current under the cap.
     if (!(safety.max_current_mA >= stimulator.threshold_current_mA))
       return {"max_current_mA", "a current >= the stimulator's threshold_current_mA"};
+    if (ParamError e = safety.validate_stimulator(); !e.ok()) return e;
+    if (ParamError e = stimulation.validate(safety.max_current_mA); !e.ok()) return e;
     return {};
   }
 };
@@ -148,7 +152,8 @@ class HybridController {
         motor_pid_(config.motor_pid),
         fes_pid_(config.fes_pid),
         observer_(config.observer, dt_s_, config.observer_substeps),
-        estimator_(config.model, config.estimator, dt_s_, config.observer_substeps) {
+        estimator_(config.model, config.estimator, dt_s_, config.observer_substeps),
+        limiter_(config.stimulation, config.stimulator, config.safety.max_current_rate_mA_s, dt_s_) {
     reset();
   }
 
@@ -180,6 +185,32 @@ class HybridController {
 
   [[nodiscard]] FaultCause fault() const noexcept { return state_.safety.fault; }
 
+  // The stimulator failed (the driver's or the HAL's report; issue 22).
+  // Latched until clear_stimulator_fault(); the first cause is kept. The next
+  // tick gives 0 mA, and with on_stimulator_fault: motor_takes_over the motor
+  // holds the knee from the estimated FES torque (status::degraded); with
+  // all_off it latches FaultCause::stimulator, 0 mA and 0 N·m.
+  void report_stimulator_fault(StimulatorFault cause) noexcept {
+    if (cause == StimulatorFault::none || state_.safety.stimulator_fault != StimulatorFault::none) return;
+    state_.safety.stimulator_fault = cause;
+    if (config_.safety.on_stimulator_fault == StimulatorFaultPolicy::all_off)
+      SafetySupervisor<Scalar>::latch(state_.safety, FaultCause::stimulator, state_.tick);
+  }
+  [[nodiscard]] StimulatorFault stimulator_fault() const noexcept { return state_.safety.stimulator_fault; }
+  // Ends a take-over (the stimulator works again): the scheduler may choose
+  // FES at its next decision, its loop starting from 0. A latched
+  // FaultCause::stimulator is cleared by clear_fault().
+  void clear_stimulator_fault() noexcept {
+    state_.safety.stimulator_fault = StimulatorFault::none;
+    state_.safety.takeover_started = false;
+    state_.fes_pid = PidState<Scalar>{};
+  }
+
+  // The pulse a command's current becomes (stimulation.hpp).
+  [[nodiscard]] BiphasicPulse<Scalar> pulse(const Command<Scalar>& cmd) const noexcept {
+    return config_.stimulation.pulse(cmd.current_mA);
+  }
+
   // Latches FaultCause::emergency_stop now; the next tick already commands the safe state.
   void emergency_stop() noexcept { SafetySupervisor<Scalar>::latch(state_.safety, FaultCause::emergency_stop, state_.tick); }
 
@@ -190,8 +221,12 @@ class HybridController {
   // loop's output equals what is applied now, and the derivative starts here.
   FaultCause clear_fault(const SensorSample<Scalar>& sample) noexcept {
     if (!state_.safety.faulted()) return FaultCause::none;
+    const StimulatorFault stimulator_fault = state_.safety.stimulator_fault;
+    const bool takeover_started = state_.safety.takeover_started;
     const FaultCause blocked = supervisor().clear(state_.safety, sample);
     if (blocked != FaultCause::none) return blocked;
+    state_.safety.stimulator_fault = stimulator_fault;  // a sensor clear does not revive the stimulator
+    state_.safety.takeover_started = takeover_started;
     const Scalar error_rad = reference_now() - sample.theta_rad;
     start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm, error_rad, Scalar(0), dt_s_);
     start_loop(fes_pid_, state_.fes_pid, Scalar(0), error_rad, Scalar(0), dt_s_);
@@ -298,7 +333,14 @@ class HybridController {
     }
 
     // 3. scheduler (time runs on while faulted)
-    const ScheduleDecision decision = scheduler().decide(state_.scheduler, state_.tick, fatigue_for_scheduler);
+    ScheduleDecision decision = scheduler().decide(state_.scheduler, state_.tick, fatigue_for_scheduler);
+    // A failed stimulator under motor_takes_over: the motor alone, whatever
+    // the scheduler says (its clock runs on).
+    const bool takeover = motor_takes_over();
+    if (takeover) {
+      decision.mode = Mode::motor;
+      cmd.status |= status::degraded;
+    }
     cmd.mode = decision.mode;
     cmd.stage = decision.stage;
 
@@ -306,16 +348,26 @@ class HybridController {
     // feed-forward asks for it: N·m per unit u at this θ, θ̇ and μ̂, the
     // muscle's estimated torque (observer's α̂) and the feed-forward.
     Model m{};
-    if ((blend || config_.handover.feedforward) && measurement_ok) m = model(theta_rad, theta_rate, cmd);
+    if ((blend || config_.handover.feedforward || takeover) && measurement_ok) m = model(theta_rad, theta_rate, cmd);
 
     // 4. transfer on the incoming loop; a blend starts it bumplessly instead
     const bool changed = decision.mode != state_.mode;
     if (changed) {
       cmd.status |= status::mode_changed;
-      if (!blend) Pid<Scalar>::transfer(incoming_state(decision.mode), config_.transfer);
+      if (!blend && !takeover) Pid<Scalar>::transfer(incoming_state(decision.mode), config_.transfer);
       state_.mode = decision.mode;
     }
-    if (blend) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
+    if (blend && !takeover) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
+    if (takeover && !state_.safety.takeover_started) {
+      // As a blend's FES→motor hand-over: the motor loop starts from what both
+      // actuators give the knee now (the muscle's part estimated from α̂), and
+      // the motor then gives what the decaying muscle no longer does (the
+      // model's muscle term, below). No fade: stimulation is 0 at once.
+      start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm + m.muscle_Nm - m.ff_Nm,
+                 cmd.error_rad, motor_rate, dt_s);
+      state_.handover = HandoverPhase::none;
+      state_.safety.takeover_started = true;
+    }
 
     // 5. the leading loop only (both during a blend), then the supervisor's
     // limits; nothing integrates while faulted
@@ -342,6 +394,7 @@ class HybridController {
       }
       out = supervisor.limit(state_.safety, torque_Nm, u_fes, theta_rad, elapsed, state_.tick);
       if (state_.safety.fault == FaultCause::output_not_finite) cmd.status |= status::output_not_finite;
+      if (!state_.safety.faulted()) limit_stimulation(out, elapsed);
     } else {
       out = supervisor.safe_output(state_.safety);
     }
@@ -385,7 +438,7 @@ class HybridController {
     m.per_u_Nm = muscle_torque_per_activation(config_.model, theta_rad, theta_rate) * cmd.fatigue_estimate;
     if (estimated) m.per_u_Nm *= state_.estimator.strength();
     if (m.per_u_Nm > Scalar(1e-3)) m.inv_per_u = Scalar(1) / m.per_u_Nm;
-    if (config_.handover.type == HandoverType::blend)
+    if (config_.handover.type == HandoverType::blend || motor_takes_over())
       m.muscle_Nm = m.per_u_Nm * (estimated ? state_.estimator.activation() : state_.observer.activation);
     if (config_.handover.feedforward) {
       m.ff_Nm = holding_torque_Nm(config_.model, cmd.reference_rad);
@@ -444,6 +497,25 @@ class HybridController {
     else --state_.handover_ticks_left;
   }
 
+  [[nodiscard]] bool motor_takes_over() const noexcept {
+    return state_.safety.stimulator_fault != StimulatorFault::none &&
+           config_.safety.on_stimulator_fault == StimulatorFaultPolicy::motor_takes_over;
+  }
+
+  // The pulse limits and the current slew limit after the supervisor's caps
+  // (stimulation.hpp); a failed stimulator gets 0 mA whatever was asked.
+  void limit_stimulation(SafeOutput<Scalar>& out, std::uint32_t elapsed) const noexcept {
+    if (state_.safety.stimulator_fault != StimulatorFault::none) {
+      out.u_fes = Scalar(0);
+      out.current_mA = Scalar(0);
+      return;
+    }
+    const auto limited = limiter_.limit(out.u_fes, out.current_mA, state_.applied_u_fes, elapsed);
+    out.u_fes = limited.u_fes;
+    out.current_mA = limited.current_mA;
+    out.status |= limited.status;
+  }
+
   [[nodiscard]] PdtScheduler<Scalar> scheduler() const noexcept { return PdtScheduler<Scalar>(config_.scheduler); }
   [[nodiscard]] SafetySupervisor<Scalar> supervisor() const noexcept {
     return SafetySupervisor<Scalar>(config_.safety, config_.stimulator, dt_s_);
@@ -470,6 +542,7 @@ class HybridController {
   Pid<Scalar> fes_pid_;
   FatigueObserver<Scalar> observer_;
   EstimatorOf<Scalar> estimator_;
+  StimulationLimiter<Scalar> limiter_;  // its limit computed once (a square root)
   // The scheduler and the supervisor are built from config_ where they are
   // used (cheap: a copy and one division), so their configs are not held twice.
   ControllerState<Scalar> state_{};

@@ -37,7 +37,7 @@ extern "C" {
 #endif
 
 /* This header's API version; kneectl_api_version() returns the library's. */
-#define KNEECTL_API_VERSION 1u
+#define KNEECTL_API_VERSION 2u /* 2: issue 22, the storage grew (stimulation config and limits) */
 
 /* Return codes. */
 typedef enum kneectl_error {
@@ -86,7 +86,8 @@ enum {
   KNEECTL_FAULT_THETA_OUT_OF_RANGE = 7,     /* θ beyond [theta_min, theta_max] by more than the margin */
   KNEECTL_FAULT_SPEED_LIMIT = 8,            /* |θ̇| above max_speed_rad_s */
   KNEECTL_FAULT_OUTPUT_NOT_FINITE = 9,      /* a PID produced NaN or ±inf */
-  KNEECTL_FAULT_ESTIMATE_NOT_FINITE = 10    /* the fatigue model went NaN or ±inf */
+  KNEECTL_FAULT_ESTIMATE_NOT_FINITE = 10,   /* the fatigue model went NaN or ±inf */
+  KNEECTL_FAULT_STIMULATOR = 11             /* the stimulator failed, with on_stimulator_fault all_off */
 };
 
 /* Bits of kneectl_command.status. */
@@ -101,6 +102,18 @@ enum {
 #define KNEECTL_STATUS_RANGE_LIMITED (1u << 8)          /* a command driving past the range was cut */
 #define KNEECTL_STATUS_SAMPLE_REPEATED (1u << 9)        /* the sample sequence did not advance */
 #define KNEECTL_STATUS_TICKS_MISSED (1u << 10)          /* the caller reported missed ticks */
+#define KNEECTL_STATUS_DEGRADED (1u << 12)              /* the stimulator failed: the motor holds the knee alone */
+#define KNEECTL_STATUS_PULSE_LIMITED (1u << 13)         /* current cut to the charge / density / protocol limit */
+#define KNEECTL_STATUS_CURRENT_RATE_LIMITED (1u << 14)  /* current rise slew-limited */
+
+/* Stimulator faults for kneectl_report_stimulator_fault() (docs/stimulator.md). */
+enum {
+  KNEECTL_STIM_FAULT_NONE = 0,
+  KNEECTL_STIM_FAULT_ELECTRODE_ERROR = 1, /* electrode off, or a timeout / low-current channel state */
+  KNEECTL_STIM_FAULT_LINK_LOST = 2,       /* no ack within the bounded wait */
+  KNEECTL_STIM_FAULT_BAD_REPLY = 3,       /* a malformed, checksum-failing or out-of-order reply */
+  KNEECTL_STIM_FAULT_DEVICE_ERROR = 4     /* an ack with an error result */
+};
 
 typedef struct kneectl_reference_params {
   uint32_t type;           /* KNEECTL_REFERENCE_* */
@@ -262,7 +275,7 @@ typedef struct kneectl_options {
 /* Storage for one controller, sized and aligned for the C++ object it holds
  * (checked at compile time in kneectl_c.cpp). The fatigue estimator used the
  * headroom that was kept for it: 984 of the 1024 B on x86-64. Treat as opaque. */
-#define KNEECTL_CONTROLLER_STORAGE_BYTES 1024
+#define KNEECTL_CONTROLLER_STORAGE_BYTES 1280
 typedef struct kneectl_controller {
   union {
     unsigned char bytes[KNEECTL_CONTROLLER_STORAGE_BYTES];
@@ -353,6 +366,38 @@ kneectl_error kneectl_validate_options(const kneectl_params* params, const kneec
  * kneectl_init_with_options(ctrl, p, &defaults). */
 kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_params* params,
                                         const kneectl_options* options);
+
+/* ---- The stimulator (issue 22, docs/stimulator.md) ---------------------------
+ * The pulse a command's current becomes on the stimulator: a charge-balanced
+ * biphasic pulse (+current for pulse_width_us, 0 for interphase_us, −current
+ * for pulse_width_us) every period_ms on channel. The C controller uses the
+ * stimulation defaults (channel 1, 40 Hz, 300 µs, 100 µs, no ramp). */
+typedef struct kneectl_stimulation {
+  uint32_t channel;      /* 1 … 8 */
+  uint32_t ramp_pulses;  /* the device's onset ramp, 0 … 15 */
+  float current_mA;      /* 0: channel off */
+  float pulse_width_us;
+  float interphase_us;
+  float period_ms;
+} kneectl_stimulation;
+
+/* The pulse for command (from kneectl_tick*()). */
+kneectl_error kneectl_stimulation_of(const kneectl_controller* ctrl, const kneectl_command* command,
+                                     kneectl_stimulation* pulse);
+
+/* The stimulator failed (KNEECTL_STIM_FAULT_*, not NONE; else
+ * KNEECTL_ERROR_OUT_OF_RANGE). Latched until kneectl_clear_stimulator_fault()
+ * or kneectl_reset(); the first cause is kept. From the next tick the current
+ * is 0 mA and the motor holds the knee, starting from the estimated FES torque
+ * (KNEECTL_STATUS_DEGRADED); a later sensor or motor fault still ends in
+ * 0 mA / 0 N·m. */
+kneectl_error kneectl_report_stimulator_fault(kneectl_controller* ctrl, uint32_t cause);
+
+/* The latched stimulator fault (KNEECTL_STIM_FAULT_*). */
+kneectl_error kneectl_stimulator_fault(const kneectl_controller* ctrl, uint32_t* cause);
+
+/* Ends a take-over: the stimulator works again. */
+kneectl_error kneectl_clear_stimulator_fault(kneectl_controller* ctrl);
 
 #ifdef __cplusplus
 }

@@ -18,6 +18,7 @@
 
 #include "kneectl/parameters.hpp"
 #include "kneectl/pid.hpp"
+#include "kneectl/stimulation.hpp"
 
 namespace kneectl {
 
@@ -43,6 +44,7 @@ enum class FaultCause : std::uint8_t {
   speed_limit = 8,             // |θ̇| from successive samples above max_speed_rad_s
   output_not_finite = 9,       // a PID produced NaN or ±inf
   estimate_not_finite = 10,    // the fatigue model's μ̂ became NaN or ±inf
+  stimulator = 11,             // the stimulator failed under on_stimulator_fault: all_off (stimulation.hpp)
 };
 
 template <typename Scalar>
@@ -66,6 +68,21 @@ struct SafetyConfig {
   std::uint32_t max_missed_ticks = 5;      // ticks the caller may report missed at once
   // Torque −b·θ̇ while faulted, bounded by max_torque_Nm; 0 = off (0 N·m).
   Scalar fault_damping_Nm_s_rad = Scalar(0);
+  // Issue 22 (stimulation.hpp). Slew limit on rises of the stimulation
+  // current; +inf = off. A stop is never rate-limited.
+  Scalar max_current_rate_mA_s = std::numeric_limits<Scalar>::infinity();
+  // What a stimulator fault does: the motor holds the knee, or all off.
+  StimulatorFaultPolicy on_stimulator_fault = StimulatorFaultPolicy::motor_takes_over;
+
+  // The stimulator fields' rules (kept apart from validate(), which the
+  // controller calls too).
+  [[nodiscard]] constexpr ParamError validate_stimulator() const noexcept {
+    if (!(max_current_rate_mA_s > Scalar(0))) return {"max_current_rate_mA_s", "a number > 0 (or unset for no limit)"};
+    if (on_stimulator_fault != StimulatorFaultPolicy::motor_takes_over &&
+        on_stimulator_fault != StimulatorFaultPolicy::all_off)
+      return {"on_stimulator_fault", "motor_takes_over or all_off"};
+    return {};
+  }
 
   // Field names as in the C API (kneectl_safety_params).
   [[nodiscard]] constexpr ParamError validate() const noexcept {
@@ -116,6 +133,12 @@ inline constexpr std::uint32_t ticks_missed = 1u << 10;        // the caller rep
 template <typename Scalar>
 struct SafetyState {
   FaultCause fault = FaultCause::none;  // the first cause, latched
+  // The stimulator's fault, latched apart from `fault` (with motor_takes_over
+  // the motor keeps driving); kept over clear(), cleared by
+  // HybridController::clear_stimulator_fault() or a reset. In the padding
+  // before fault_tick, so the run state does not grow.
+  StimulatorFault stimulator_fault = StimulatorFault::none;
+  bool takeover_started = false;  // the motor loop has been started from the estimated FES torque
   std::uint64_t fault_tick = 0;         // tick the fault latched on
   bool have_sample = false;             // a new, valid sample has been seen since start or clear
   Scalar last_theta_rad = Scalar(0);    // the last new sample

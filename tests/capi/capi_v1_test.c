@@ -41,7 +41,7 @@ static void test_version_and_struct_size(void) {
   const char* expected = NULL;
   kneectl_params* short_params;
 
-  CHECK(KNEECTL_API_VERSION == 1u);
+  CHECK(KNEECTL_API_VERSION == 2u);
   CHECK(kneectl_api_version() == KNEECTL_API_VERSION);
 
   memset(&ctrl, 0, sizeof ctrl);

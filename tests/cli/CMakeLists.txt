@@ -11,7 +11,8 @@ if(TARGET kneectl_cvode)
   target_compile_definitions(knee_sim_cli_tests PRIVATE KNEECTL_HAVE_CVODE=1)
 endif()
 
-kneectl_add_gtest(sim_library_tests config_loader_test.cpp run_metrics_test.cpp safety_property_test.cpp)
+kneectl_add_gtest(sim_library_tests config_loader_test.cpp run_metrics_test.cpp safety_property_test.cpp
+  stimulator_takeover_test.cpp)
 target_link_libraries(sim_library_tests PRIVATE kneectl::sim)
 target_compile_definitions(sim_library_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   KNEECTL_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")

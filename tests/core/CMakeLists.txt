@@ -10,4 +10,5 @@ kneectl_add_gtest(core_tests
   rk4_test.cpp
   safety_test.cpp
   scheduler_test.cpp
+  stimulation_test.cpp
 )

@@ -60,6 +60,12 @@ void kneectl_hal_write_torque(float torque_Nm);
  * normalised intensity or pulse width. */
 void kneectl_hal_write_stimulation(float current_mA, float level);
 
+/* The stimulator's state (issue 22): KNEECTL_STIM_FAULT_NONE (0) while it
+ * works, else the KNEECTL_STIM_FAULT_* it reports (electrode error, link
+ * lost, ...). Read before every tick; a nonzero value is passed to
+ * kneectl_report_stimulator_fault(), so the motor takes over from that tick. */
+uint32_t kneectl_hal_read_stimulator_status(void);
+
 void kneectl_hal_enable_outputs(void);
 void kneectl_hal_disable_outputs(void);
 
