@@ -32,5 +32,5 @@ target_compile_definitions(knee_sweep PRIVATE KNEECTL_VERSION="${PROJECT_VERSION
 # knee_rt: knee_sim's loop paced at the controller's rate on CLOCK_MONOTONIC
 # (issue 14, docs/firmware.md).
 add_executable(knee_rt knee_rt.cpp)
-target_link_libraries(knee_rt PRIVATE kneectl::sim CLI11::CLI11 kneectl_warnings)
+target_link_libraries(knee_rt PRIVATE kneectl::sim kneectl::device CLI11::CLI11 kneectl_warnings)
 target_compile_definitions(knee_rt PRIVATE KNEECTL_VERSION="${PROJECT_VERSION}")

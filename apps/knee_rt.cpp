@@ -6,6 +6,15 @@
 // bit for bit, however late a wake-up was.
 //
 //   knee_rt --config FILE --duration-s S [--stats-json F] [--realtime]
+//           [--stimulator sim|sciencemode4:DEVICE] [--stim-log FILE.csv]
+//
+// --stimulator sciencemode4:/dev/ttyUSB0 drives a Hasomed RehaMove3 / P24
+// over ScienceMode4 (src/device/, docs/stimulator.md) with every tick's
+// pulse; the knee (angle and motor) stays simulated. A stimulator fault is
+// reported to the controller before the next tick (motor take-over or all
+// off, controller.safety.on_stimulator_fault) and the device is stopped;
+// the run goes on. --stim-log writes every command sent and every reply or
+// error received. The default, sim, is the simulated stimulator.
 //
 // --realtime asks for SCHED_FIFO (priority 80) and mlockall(); where the
 // system does not permit them, one stderr line says so and the run goes on
@@ -32,10 +41,13 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "cli_support.hpp"
+#include "device/sciencemode4_driver.hpp"
+#include "device/serial_port.hpp"
 #include "config_loader.hpp"
 #include "csv_writer.hpp"
 #include "fault_injection.hpp"
@@ -107,6 +119,35 @@ struct PacedPath {
     return inner.skip_tick(tick);
   }
   bool clear_fault_at(std::uint64_t tick) { return inner.clear_fault_at(tick); }
+  kneectl::StimulatorFault stimulator_fault_at(std::uint64_t tick)
+    requires requires(Inner& i, std::uint64_t t) { i.stimulator_fault_at(t); }
+  {
+    return inner.stimulator_fault_at(tick);
+  }
+  kneectl::PlantInput<double> actuate(std::uint64_t tick, const kneectl::PlantInput<double>& u) {
+    return inner.actuate(tick, u);
+  }
+};
+
+// The stimulator on the wire (--stimulator sciencemode4:…): faults are read
+// before every tick, and every tick's pulse is sent from the sink.
+template <typename Inner>
+struct DevicePath {
+  Inner& inner;
+  kneectl::StimulatorDevice& device;
+  const Pacer& pacer;
+  double t_s() const { return static_cast<double>(now_ns() - pacer.start_ns) * 1e-9; }
+  kneectl::SensorSample<double> sense(std::uint64_t tick, const kneectl::PlantState<double>& x) {
+    return inner.sense(tick, x);
+  }
+  bool skip_tick(std::uint64_t tick) { return inner.skip_tick(tick); }
+  bool clear_fault_at(std::uint64_t tick) { return inner.clear_fault_at(tick); }
+  kneectl::StimulatorFault stimulator_fault_at(std::uint64_t tick) {
+    const kneectl::StimulatorFault f = device.poll(t_s());
+    if (f != kneectl::StimulatorFault::none) return f;
+    if constexpr (requires { inner.stimulator_fault_at(tick); }) return inner.stimulator_fault_at(tick);
+    return kneectl::StimulatorFault::none;
+  }
   kneectl::PlantInput<double> actuate(std::uint64_t tick, const kneectl::PlantInput<double>& u) {
     return inner.actuate(tick, u);
   }
@@ -209,10 +250,14 @@ int main(int argc, char** argv) {
   std::string duration_text;
   std::string stats_json_path;
   bool realtime = false;
+  std::string stimulator = "sim";
+  std::string stim_log_path;
   app.add_option("--config", config_path, "scenario YAML file (see config/paper.yaml)")->required();
   app.add_option("--duration-s", duration_text, "simulated and wall-clock duration in seconds")->required();
   app.add_option("--stats-json", stats_json_path, "write the timing statistics as JSON to this file");
   app.add_flag("--realtime", realtime, "ask for SCHED_FIFO and mlockall (reports when not permitted)");
+  app.add_option("--stimulator", stimulator, "sim (default) or sciencemode4:DEVICE (RehaMove3 / P24, docs/stimulator.md)");
+  app.add_option("--stim-log", stim_log_path, "write every stimulator command and reply as CSV to this file");
   app.set_version_flag("--version", std::string("knee_rt ") + KNEECTL_VERSION);
   try {
     app.parse(argc, argv);
@@ -225,6 +270,22 @@ int main(int argc, char** argv) {
   const double duration_s = std::strtod(duration_text.c_str(), &end);
   if (duration_text.empty() || end == nullptr || *end != '\0' || !(duration_s > 0) || !std::isfinite(duration_s)) {
     error_line("--duration-s \"" + duration_text + "\": expected a number of seconds > 0");
+    return kExitUsage;
+  }
+
+  std::string device_path;
+  if (stimulator.rfind("sciencemode4:", 0) == 0) {
+    device_path = stimulator.substr(std::string("sciencemode4:").size());
+  } else if (stimulator != "sim") {
+    error_line("--stimulator \"" + stimulator + "\": expected sim or sciencemode4:DEVICE");
+    return kExitUsage;
+  }
+  if (stimulator != "sim" && device_path.empty()) {
+    error_line("--stimulator sciencemode4: expected a device path after the colon");
+    return kExitUsage;
+  }
+  if (!stim_log_path.empty() && device_path.empty()) {
+    error_line("--stim-log: needs --stimulator sciencemode4:DEVICE");
     return kExitUsage;
   }
 
@@ -255,6 +316,39 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
+  std::FILE* stim_log_file = nullptr;
+  if (!stim_log_path.empty()) {
+    stim_log_file = std::fopen(stim_log_path.c_str(), "w");
+    if (stim_log_file == nullptr) {
+      error_line("--stim-log " + stim_log_path + ": cannot write: " + std::strerror(errno));
+      if (stats_file != nullptr) std::fclose(stats_file);
+      return kExitUsage;
+    }
+  }
+  std::unique_ptr<kneectl::SerialPort> port;
+  if (!device_path.empty()) {
+    std::string why;
+    port = kneectl::SerialPort::open(device_path, kneectl::kScienceMode4Baud, why);
+    if (!port) {
+      error_line("--stimulator sciencemode4:" + device_path + ": cannot open: " + why);
+      if (stats_file != nullptr) std::fclose(stats_file);
+      if (stim_log_file != nullptr) std::fclose(stim_log_file);
+      return kExitUsage;
+    }
+  }
+  kneectl::StimLog stim_log(stim_log_file);
+  std::unique_ptr<kneectl::ScienceMode4Driver> device;
+  if (port) {
+    device = std::make_unique<kneectl::ScienceMode4Driver>(*port, stim_log);
+    const kneectl::StimulatorFault f = device->start(0.0);
+    if (f != kneectl::StimulatorFault::none) {
+      error_line("--stimulator sciencemode4:" + device_path + ": the device did not start (" +
+                 kneectl::to_string(f) + ")");
+      if (stats_file != nullptr) std::fclose(stats_file);
+      if (stim_log_file != nullptr) std::fclose(stim_log_file);
+      return kExitRun;
+    }
+  }
   for (const std::string& w : scenario.warnings) error_line("warning: " + w);
 
   const RealtimeOutcome rt = ask_realtime(realtime);
@@ -272,9 +366,24 @@ int main(int argc, char** argv) {
     csv.write_header();
     kneectl::ClosedLoop<double> loop(scenario.loop);
     kneectl::Rk4Stepper<double> rk4{scenario.loop.substeps};
-    const auto sink = [&csv](const kneectl::TickRecord<double>& record) { csv.write_row(record); };
+    const kneectl::StimulationConfig<double>& stimulation = scenario.loop.controller.stimulation;
+    const auto sink = [&csv, &device, &pacer, &stimulation](const kneectl::TickRecord<double>& record) {
+      if (device) device->command(stimulation.pulse(record.command.current_mA),
+                                  static_cast<double>(now_ns() - pacer.start_ns) * 1e-9);
+      csv.write_row(record);
+    };
     pacer.start_ns = now_ns() + pacer.period_ns;
-    if (scenario.has_faults()) {
+    if (device && scenario.has_faults()) {
+      kneectl::FaultInjector faults(scenario.faults);
+      PacedPath<kneectl::FaultInjector> paced{faults, pacer};
+      DevicePath<PacedPath<kneectl::FaultInjector>> path{paced, *device, pacer};
+      result = loop.run(rk4, sink, path);
+    } else if (device) {
+      kneectl::PerfectPath<double> perfect;
+      PacedPath<kneectl::PerfectPath<double>> paced{perfect, pacer};
+      DevicePath<PacedPath<kneectl::PerfectPath<double>>> path{paced, *device, pacer};
+      result = loop.run(rk4, sink, path);
+    } else if (scenario.has_faults()) {
       kneectl::FaultInjector faults(scenario.faults);
       PacedPath<kneectl::FaultInjector> path{faults, pacer};
       result = loop.run(rk4, sink, path);
@@ -283,6 +392,14 @@ int main(int argc, char** argv) {
       PacedPath<kneectl::PerfectPath<double>> path{perfect, pacer};
       result = loop.run(rk4, sink, path);
     }
+    if (device) {
+      device->stop(static_cast<double>(now_ns() - pacer.start_ns) * 1e-9);
+      if (device->fault() != kneectl::StimulatorFault::none)
+        error_line(std::string("stimulator fault: ") + kneectl::to_string(device->fault()) +
+                   " (stimulation stopped; see --stim-log)");
+    }
+    if (stim_log_file != nullptr && (std::fclose(stim_log_file) != 0 || !stim_log.ok()))
+      error_line("--stim-log " + stim_log_path + ": write failed");
     if (!csv.flush()) {
       error_line("cannot write the CSV to stdout: " + std::string(std::strerror(errno)));
       if (stats_file != nullptr) std::fclose(stats_file);

@@ -65,6 +65,9 @@ endif()
 if(TARGET knee_sweep)
   install(TARGETS knee_sweep RUNTIME COMPONENT runtime)
 endif()
+if(TARGET knee_rt)  # the real-time loop and the ScienceMode4 stimulator (issue 22)
+  install(TARGETS knee_rt RUNTIME COMPONENT runtime)
+endif()
 
 # ---- Debian package: cpack -G DEB -----------------------------------------------------
 # One package with everything installed above, under /usr. Depends from

@@ -10,7 +10,7 @@ if(NOT TARGET kneectl_sim OR NOT TARGET kneectl_c)
   return()
 endif()
 
-set(KNEECTL_FUZZ_TARGETS fuzz_config_text fuzz_config_overrides fuzz_capi)
+set(KNEECTL_FUZZ_TARGETS fuzz_config_text fuzz_config_overrides fuzz_capi fuzz_sm4_reply)
 
 # The shipped configs, embedded for the override target.
 foreach(_cfg IN ITEMS paper fes_only sine_tracking)
@@ -25,6 +25,8 @@ function(kneectl_fuzz_link target source)
   target_compile_definitions(${target} PRIVATE KNEECTL_FUZZ_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
   if(source MATCHES "^fuzz_capi")
     target_link_libraries(${target} PRIVATE kneectl::c kneectl_warnings)
+  elseif(source MATCHES "^fuzz_sm4")
+    target_link_libraries(${target} PRIVATE kneectl::device kneectl_warnings)
   else()
     target_link_libraries(${target} PRIVATE kneectl::sim kneectl_warnings)
   endif()
@@ -38,7 +40,7 @@ if(KNEECTL_BUILD_FUZZERS)
   set(_kneectl_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   # The code under test gets coverage instrumentation too (yaml-cpp, a system
   # library, does not: libFuzzer sees its effects only through the loader).
-  foreach(_lib IN ITEMS kneectl_sim kneectl_c)
+  foreach(_lib IN ITEMS kneectl_sim kneectl_c kneectl_device)
     target_compile_options(${_lib} PRIVATE -fsanitize=fuzzer-no-link ${_kneectl_sanitizers})
   endforeach()
   foreach(_t IN LISTS KNEECTL_FUZZ_TARGETS)

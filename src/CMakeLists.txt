@@ -118,3 +118,14 @@ endif()
 
 # params_export.cpp (knee_sim --export-params) validates through the C API.
 target_link_libraries(kneectl_sim PUBLIC kneectl::c)
+
+# ---- kneectl_device: the ScienceMode4 stimulator driver (issue 22) -----------
+# Host side, POSIX (termios): knee_rt's --stimulator sciencemode4:DEVICE, the
+# fake P24's tests and the reply-parser fuzzer (docs/stimulator.md).
+add_library(kneectl_device STATIC
+  device/sciencemode4.cpp
+  device/serial_port.cpp
+  device/sciencemode4_driver.cpp)
+add_library(kneectl::device ALIAS kneectl_device)
+target_include_directories(kneectl_device PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(kneectl_device PUBLIC kneectl::core PRIVATE kneectl_warnings)

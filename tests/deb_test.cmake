@@ -34,7 +34,7 @@ endforeach()
 
 run(${DPKG_DEB} -c ${debs})
 set(listing "${run_output}")
-foreach(path usr/bin/knee_sim usr/bin/knee_tune usr/share/kneectl/config/paper.yaml usr/share/kneectl/config/fes_only.yaml
+foreach(path usr/bin/knee_sim usr/bin/knee_tune usr/bin/knee_rt usr/share/kneectl/config/paper.yaml usr/share/kneectl/config/fes_only.yaml
              usr/include/kneectl/kneectl.h usr/include/kneectl/core.hpp
              "usr/lib[^ \n]*/libkneectl\\.a" "usr/lib[^ \n]*/libkneectl\\.so\\.[0-9.]+"
              "usr/lib[^ \n]*/pkgconfig/kneectl\\.pc" "usr/lib[^ \n]*/cmake/kneectl/kneectlConfig\\.cmake")
