@@ -55,6 +55,11 @@ target_compile_definitions(fw_core INTERFACE EIGEN_NO_DEBUG EIGEN_DONT_VECTORIZE
 # against 768 B. -DKNEECTL_FW_ESTIMATOR=ON builds it in to measure it.
 option(KNEECTL_FW_ESTIMATOR "firmware: build the fatigue estimator in (over the size budgets)" OFF)
 target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${KNEECTL_FW_ESTIMATOR}>)
+# The pulse limits and the current slew limit (issue 22) are left out too, to
+# stay within the flash budget: the C API's stimulation config is always the
+# default, which no cap up to 130 mA can make break a limit (static_assert in
+# src/kneectl_c.cpp). The take-over on a stimulator fault is in.
+target_compile_definitions(fw_core INTERFACE KNEECTL_STIMULATION_LIMITS=0)
 # -ffp-contract=off: the flag the host's kneectl::core carries as a usage
 # requirement (top-level CMakeLists.txt), given explicitly here because this
 # cross build does not use that target. g++ fuses a*b+c into VFMA by default

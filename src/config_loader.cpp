@@ -197,11 +197,11 @@ const Key kSchema[] = {
   number("controller.handover.fade_s",                KNEECTL_FIELD(loop.controller.handover.fade_s),      "s",         fallback(0.0),                                  closed(0, 60),             "blend: the outgoing actuator fades to 0 over this window after the switch"),
   boolean("controller.feedforward",                   KNEECTL_FIELD(loop.controller.handover.feedforward),             fallback(false),                                                           "add gravity minus passive torque at the reference: N m to the motor, u through eq 3 inverted at the estimated mu"),
   number("controller.safety.max_current_rate_mA_s",   KNEECTL_FIELD(max_current_rate_mA_s),                "mA/s",      off(),                                          gt(0),                     "slew limit on rises of the stimulation current (from the threshold current when off); absent: none; a stop is never rate-limited"),
-  choice("controller.safety.on_stimulator_fault",     KNEECTL_FIELD(loop.controller.safety.on_stimulator_fault), kStimulatorFaultPolicies, fallback("motor_takes_over"),                            "a stimulator fault: 0 mA and the motor holds the knee from the estimated FES torque, or 0 mA and 0 N m (docs/safety.md)"),
+  choice("controller.safety.on_stimulator_fault",     KNEECTL_FIELD(loop.controller.stimulation.on_stimulator_fault), kStimulatorFaultPolicies, fallback("motor_takes_over"),                            "a stimulator fault: 0 mA and the motor holds the knee from the estimated FES torque, or 0 mA and 0 N m (docs/safety.md)"),
   count ("stimulation.channel",                       KNEECTL_FIELD(loop.controller.stimulation.channel),               fallback(1),                                    closed(1, 8),              "stimulator channel (docs/stimulator.md)"),
   number("stimulation.frequency_hz",                  KNEECTL_FIELD(loop.controller.stimulation.frequency_hz), "Hz",    fallback(40.0),                                 gt(0),                     "pulse rate; 40 Hz gives fused quadriceps contractions without the faster fatigue of higher rates"),
-  number("stimulation.pulse_width_us",                KNEECTL_FIELD(loop.controller.stimulation.pulse_width_us), "us",  fallback(300.0),                                closed(10, 4095),          "width of each phase of the biphasic pulse"),
-  number("stimulation.interphase_us",                 KNEECTL_FIELD(loop.controller.stimulation.interphase_us), "us",   fallback(100.0),                                closed(10, 4095),          "0 mA gap between the two phases"),
+  count ("stimulation.pulse_width_us",                KNEECTL_FIELD(loop.controller.stimulation.pulse_width_us),        fallback(300),                                  closed(10, 4095),          "width of each phase of the biphasic pulse"),
+  count ("stimulation.interphase_us",                 KNEECTL_FIELD(loop.controller.stimulation.interphase_us),         fallback(100),                                  closed(10, 4095),          "0 mA gap between the two phases"),
   count ("stimulation.ramp_pulses",                   KNEECTL_FIELD(loop.controller.stimulation.ramp_pulses),           fallback(0),                                    closed(0, 15),             "the device's onset ramp, in pulses, when the channel starts"),
   number("stimulation.max_charge_per_phase_uC",       KNEECTL_FIELD(loop.controller.stimulation.max_charge_per_phase_uC), "uC", fallback(40.0),                         gt(0),                     "limit on I x pulse width; the current cap must keep it"),
   number("stimulation.electrode_area_cm2",            KNEECTL_FIELD(loop.controller.stimulation.electrode_area_cm2), "cm^2", fallback(50.0),                            gt(0),                     "area of the smaller electrode, for the current density"),
@@ -1075,7 +1075,7 @@ Scenario Loader::build() {
   f.clear_fault_tick = fault_tick("faults.clear_fault_at_s", s.fault_s.clear_fault_at_s);
   f.electrode_error_tick = fault_tick("faults.stimulator.electrode_error_at_s", s.fault_s.electrode_error_at_s);
   f.link_lost_tick = fault_tick("faults.stimulator.link_lost_at_s", s.fault_s.link_lost_at_s);
-  c.safety.max_current_rate_mA_s = s.max_current_rate_mA_s.value_or(std::numeric_limits<double>::infinity());
+  c.stimulation.max_current_rate_mA_s = s.max_current_rate_mA_s.value_or(std::numeric_limits<double>::infinity());
 
   if (!s.reference_table_file.empty()) read_table(s);
 
@@ -1096,7 +1096,7 @@ Scenario Loader::build() {
   check(c.scheduler.validate(), "controller.scheduler");
   check(c.observer.validate(), "controller.fatigue_observer");
   check(c.safety.validate(), "controller.safety");
-  check(c.safety.validate_stimulator(), "controller.safety");
+  check(c.stimulation.validate_safety(), "controller.safety");
   check(c.stimulation.validate(c.safety.max_current_mA), "stimulation");
   require_range(c.safety.max_current_mA >= c.stimulator.threshold_current_mA, "controller.safety.max_current_mA",
                 "a current >= plant.stimulator.threshold_current_mA");

@@ -180,6 +180,11 @@ static_assert(KNEECTL_STIM_FAULT_LINK_LOST == static_cast<int>(kneectl::Stimulat
 static_assert(KNEECTL_STIM_FAULT_BAD_REPLY == static_cast<int>(kneectl::StimulatorFault::bad_reply));
 static_assert(KNEECTL_STIM_FAULT_DEVICE_ERROR == static_cast<int>(kneectl::StimulatorFault::device_error));
 static_assert(sizeof(kneectl_stimulation) == 24);
+// The C API cannot set the stimulation config: its defaults must keep every
+// pulse limit at any cap the C API allows (≤ 130 mA), which is what lets the
+// firmware build leave the per-tick pulse limits out (stimulation.hpp).
+static_assert(kneectl::StimulationConfig<float>{}.validate(130.0f).ok(),
+              "the default stimulation config breaks a pulse limit at 130 mA");
 static_assert(KNEECTL_MODE_MOTOR == static_cast<int>(kneectl::Mode::motor));
 static_assert(KNEECTL_MODE_FES == static_cast<int>(kneectl::Mode::fes));
 static_assert(KNEECTL_REFERENCE_RAMP_HOLD == static_cast<int>(kneectl::ReferenceType::ramp_hold));

@@ -89,8 +89,12 @@ struct ControllerConfig {
     // Below the threshold eq 4 cannot produce any current under the cap.
     if (!(safety.max_current_mA >= stimulator.threshold_current_mA))
       return {"max_current_mA", "a current >= the stimulator's threshold_current_mA"};
-    if (ParamError e = safety.validate_stimulator(); !e.ok()) return e;
-    if (ParamError e = stimulation.validate(safety.max_current_mA); !e.ok()) return e;
+    if (ParamError e = stimulation.validate_safety(); !e.ok()) return e;
+    if constexpr (kHasStimulationLimits) {
+      if (ParamError e = stimulation.validate(safety.max_current_mA); !e.ok()) return e;
+    } else if (stimulation.max_current_rate_mA_s < std::numeric_limits<Scalar>::infinity()) {
+      return {"max_current_rate_mA_s", "unset: this build has no current slew limit (KNEECTL_STIMULATION_LIMITS=0)"};
+    }
     return {};
   }
 };
@@ -153,7 +157,8 @@ class HybridController {
         fes_pid_(config.fes_pid),
         observer_(config.observer, dt_s_, config.observer_substeps),
         estimator_(config.model, config.estimator, dt_s_, config.observer_substeps),
-        limiter_(config.stimulation, config.stimulator, config.safety.max_current_rate_mA_s, dt_s_) {
+        stimulation_limit_mA_(kHasStimulationLimits ? config.stimulation.max_current_mA()
+                                                    : Scalar(kProtocolMaxCurrent_mA)) {
     reset();
   }
 
@@ -193,7 +198,7 @@ class HybridController {
   void report_stimulator_fault(StimulatorFault cause) noexcept {
     if (cause == StimulatorFault::none || state_.safety.stimulator_fault != StimulatorFault::none) return;
     state_.safety.stimulator_fault = cause;
-    if (config_.safety.on_stimulator_fault == StimulatorFaultPolicy::all_off)
+    if (config_.stimulation.on_stimulator_fault == StimulatorFaultPolicy::all_off)
       SafetySupervisor<Scalar>::latch(state_.safety, FaultCause::stimulator, state_.tick);
   }
   [[nodiscard]] StimulatorFault stimulator_fault() const noexcept { return state_.safety.stimulator_fault; }
@@ -348,7 +353,8 @@ class HybridController {
     // feed-forward asks for it: N·m per unit u at this θ, θ̇ and μ̂, the
     // muscle's estimated torque (observer's α̂) and the feed-forward.
     Model m{};
-    if ((blend || config_.handover.feedforward || takeover) && measurement_ok) m = model(theta_rad, theta_rate, cmd);
+    if ((blend || config_.handover.feedforward || takeover) && measurement_ok)
+      m = model(theta_rad, theta_rate, cmd, blend || takeover);
 
     // 4. transfer on the incoming loop; a blend starts it bumplessly instead
     const bool changed = decision.mode != state_.mode;
@@ -358,16 +364,7 @@ class HybridController {
       state_.mode = decision.mode;
     }
     if (blend && !takeover) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
-    if (takeover && !state_.safety.takeover_started) {
-      // As a blend's FES→motor hand-over: the motor loop starts from what both
-      // actuators give the knee now (the muscle's part estimated from α̂), and
-      // the motor then gives what the decaying muscle no longer does (the
-      // model's muscle term, below). No fade: stimulation is 0 at once.
-      start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm + m.muscle_Nm - m.ff_Nm,
-                 cmd.error_rad, motor_rate, dt_s);
-      state_.handover = HandoverPhase::none;
-      state_.safety.takeover_started = true;
-    }
+    if (takeover && !state_.safety.takeover_started) start_takeover(m, cmd.error_rad, motor_rate, dt_s);
 
     // 5. the leading loop only (both during a blend), then the supervisor's
     // limits; nothing integrates while faulted
@@ -394,7 +391,9 @@ class HybridController {
       }
       out = supervisor.limit(state_.safety, torque_Nm, u_fes, theta_rad, elapsed, state_.tick);
       if (state_.safety.fault == FaultCause::output_not_finite) cmd.status |= status::output_not_finite;
-      if (!state_.safety.faulted()) limit_stimulation(out, elapsed);
+      // (Without the limits, a failed stimulator's 0 mA is the motor branch's
+      // u = 0 above; limit_stimulation() only says it again.)
+      if (kHasStimulationLimits && !state_.safety.faulted()) limit_stimulation(out, elapsed);
     } else {
       out = supervisor.safe_output(state_.safety);
     }
@@ -431,14 +430,17 @@ class HybridController {
   struct Model {
     Scalar per_u_Nm, inv_per_u, muscle_Nm, ff_Nm, ff_u;
   };
-  Model model(Scalar theta_rad, Scalar theta_rate, const Command<Scalar>& cmd) const noexcept {
+  // Out of line (firmware flash): only a blend, the feed-forward or a take-over call it.
+  // `muscle`: estimate the muscle's torque too (a blend, a take-over).
+  [[gnu::noinline]] Model model(Scalar theta_rad, Scalar theta_rate, const Command<Scalar>& cmd,
+                                bool muscle) const noexcept {
     Model m{};
     // The estimator's patient is s times the model's, its α̂ its own.
     const bool estimated = config_.estimator.enabled;
     m.per_u_Nm = muscle_torque_per_activation(config_.model, theta_rad, theta_rate) * cmd.fatigue_estimate;
     if (estimated) m.per_u_Nm *= state_.estimator.strength();
     if (m.per_u_Nm > Scalar(1e-3)) m.inv_per_u = Scalar(1) / m.per_u_Nm;
-    if (config_.handover.type == HandoverType::blend || motor_takes_over())
+    if (muscle)
       m.muscle_Nm = m.per_u_Nm * (estimated ? state_.estimator.activation() : state_.observer.activation);
     if (config_.handover.feedforward) {
       m.ff_Nm = holding_torque_Nm(config_.model, cmd.reference_rad);
@@ -497,23 +499,41 @@ class HybridController {
     else --state_.handover_ticks_left;
   }
 
+  // The first tick of a take-over. As a blend's FES→motor hand-over: the
+  // motor loop starts from what both actuators give the knee now (the
+  // muscle's part estimated from α̂), and the motor then gives what the
+  // decaying muscle no longer does (the model's muscle term in step 5). No
+  // fade: stimulation is 0 at once. Cold and out of line: once per session.
+  [[gnu::noinline, gnu::cold]] void start_takeover(const Model& m, Scalar error_rad, Scalar motor_rate,
+                                                   Scalar dt_s) noexcept {
+    start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm + m.muscle_Nm - m.ff_Nm, error_rad,
+               motor_rate, dt_s);
+    state_.handover = HandoverPhase::none;
+    state_.safety.takeover_started = true;
+  }
+
   [[nodiscard]] bool motor_takes_over() const noexcept {
     return state_.safety.stimulator_fault != StimulatorFault::none &&
-           config_.safety.on_stimulator_fault == StimulatorFaultPolicy::motor_takes_over;
+           config_.stimulation.on_stimulator_fault == StimulatorFaultPolicy::motor_takes_over;
   }
 
   // The pulse limits and the current slew limit after the supervisor's caps
   // (stimulation.hpp); a failed stimulator gets 0 mA whatever was asked.
-  void limit_stimulation(SafeOutput<Scalar>& out, std::uint32_t elapsed) const noexcept {
+  [[gnu::noinline]] void limit_stimulation(SafeOutput<Scalar>& out, std::uint32_t elapsed) const noexcept {
     if (state_.safety.stimulator_fault != StimulatorFault::none) {
       out.u_fes = Scalar(0);
       out.current_mA = Scalar(0);
       return;
     }
-    const auto limited = limiter_.limit(out.u_fes, out.current_mA, state_.applied_u_fes, elapsed);
-    out.u_fes = limited.u_fes;
-    out.current_mA = limited.current_mA;
-    out.status |= limited.status;
+    if constexpr (kHasStimulationLimits) {
+      const StimulationLimiter<Scalar> limiter(config_.stimulation, config_.stimulator, stimulation_limit_mA_, dt_s_);
+      const auto limited = limiter.limit(out.u_fes, out.current_mA, state_.applied_u_fes, elapsed);
+      out.u_fes = limited.u_fes;
+      out.current_mA = limited.current_mA;
+      out.status |= limited.status;
+    } else {
+      static_cast<void>(elapsed);
+    }
   }
 
   [[nodiscard]] PdtScheduler<Scalar> scheduler() const noexcept { return PdtScheduler<Scalar>(config_.scheduler); }
@@ -542,7 +562,7 @@ class HybridController {
   Pid<Scalar> fes_pid_;
   FatigueObserver<Scalar> observer_;
   EstimatorOf<Scalar> estimator_;
-  StimulationLimiter<Scalar> limiter_;  // its limit computed once (a square root)
+  Scalar stimulation_limit_mA_;  // StimulationConfig::max_current_mA(), computed once (a square root)
   // The scheduler and the supervisor are built from config_ where they are
   // used (cheap: a copy and one division), so their configs are not held twice.
   ControllerState<Scalar> state_{};

@@ -68,22 +68,6 @@ struct SafetyConfig {
   std::uint32_t max_missed_ticks = 5;      // ticks the caller may report missed at once
   // Torque −b·θ̇ while faulted, bounded by max_torque_Nm; 0 = off (0 N·m).
   Scalar fault_damping_Nm_s_rad = Scalar(0);
-  // Issue 22 (stimulation.hpp). Slew limit on rises of the stimulation
-  // current; +inf = off. A stop is never rate-limited.
-  Scalar max_current_rate_mA_s = std::numeric_limits<Scalar>::infinity();
-  // What a stimulator fault does: the motor holds the knee, or all off.
-  StimulatorFaultPolicy on_stimulator_fault = StimulatorFaultPolicy::motor_takes_over;
-
-  // The stimulator fields' rules (kept apart from validate(), which the
-  // controller calls too).
-  [[nodiscard]] constexpr ParamError validate_stimulator() const noexcept {
-    if (!(max_current_rate_mA_s > Scalar(0))) return {"max_current_rate_mA_s", "a number > 0 (or unset for no limit)"};
-    if (on_stimulator_fault != StimulatorFaultPolicy::motor_takes_over &&
-        on_stimulator_fault != StimulatorFaultPolicy::all_off)
-      return {"on_stimulator_fault", "motor_takes_over or all_off"};
-    return {};
-  }
-
   // Field names as in the C API (kneectl_safety_params).
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     if (!(detail::positive_finite(max_current_mA) && max_current_mA <= Scalar(kStimulatorHardLimit_mA)))

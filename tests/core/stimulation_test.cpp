@@ -40,6 +40,18 @@ TYPED_TEST(Stimulation, DefaultPulseIsBiphasicAt40HzOnChannel1) {
   EXPECT_TRUE(c.validate(S(130)).ok());  // the defaults cut nothing the protocol allows
 }
 
+TYPED_TEST(Stimulation, NewtonSquareRootMatchesTheLibrary) {
+  using S = TypeParam;
+  for (const double x : {1e-12, 0.024, 0.5, 1.0, 2.0, 3.0, 1234.5, 1e30}) {
+    const S got = kneectl::detail::sqrt_newton(static_cast<S>(x));
+    const S want = std::sqrt(static_cast<S>(x));
+    EXPECT_LE(std::abs(got - want), S(2) * std::numeric_limits<S>::epsilon() * want) << x;
+  }
+  EXPECT_EQ(kneectl::detail::sqrt_newton(S(0)), S(0));
+  EXPECT_TRUE(std::isnan(kneectl::detail::sqrt_newton(S(-1))));
+  EXPECT_TRUE(std::isnan(kneectl::detail::sqrt_newton(std::numeric_limits<S>::quiet_NaN())));
+}
+
 TYPED_TEST(Stimulation, LimitsAreTheFormulas) {
   using S = TypeParam;
   const StimulationConfig<S> c{};
@@ -50,14 +62,14 @@ TYPED_TEST(Stimulation, LimitsAreTheFormulas) {
   small.electrode_area_cm2 = S(4);  // 2 mA/cm² · 4 cm² / √0.024 = 51.6 mA
   EXPECT_NEAR(static_cast<double>(small.max_current_mA()), 8.0 / std::sqrt(0.024), 1e-3);
   StimulationConfig<S> wide = c;
-  wide.pulse_width_us = S(1000);  // 40 µC / 1000 µs = 40 mA
+  wide.pulse_width_us = 1000;  // 40 µC / 1000 µs = 40 mA
   EXPECT_NEAR(static_cast<double>(wide.max_current_mA()), 40.0, 1e-4);
 }
 
 TYPED_TEST(Stimulation, ACapThatBreaksALimitIsRefusedNamingIt) {
   using S = TypeParam;
   StimulationConfig<S> c{};
-  c.pulse_width_us = S(500);  // 100 mA × 500 µs = 50 µC > 40 µC
+  c.pulse_width_us = 500;  // 100 mA × 500 µs = 50 µC > 40 µC
   EXPECT_STREQ(c.validate(S(100)).field, "max_charge_per_phase_uC");
   EXPECT_TRUE(c.validate(S(80)).ok());  // 40 µC exactly
   c = StimulationConfig<S>{};
@@ -77,9 +89,9 @@ TYPED_TEST(Stimulation, ProtocolRangesAreRefused) {
   EXPECT_EQ(field_of([](auto& c) { c.channel = 9; }), "channel");
   EXPECT_EQ(field_of([](auto& c) { c.channel = 8; }), "ok");
   EXPECT_EQ(field_of([](auto& c) { c.ramp_pulses = 16; }), "ramp_pulses");
-  EXPECT_EQ(field_of([](auto& c) { c.pulse_width_us = S(5); }), "pulse_width_us");
-  EXPECT_EQ(field_of([](auto& c) { c.pulse_width_us = S(4096); }), "pulse_width_us");
-  EXPECT_EQ(field_of([](auto& c) { c.interphase_us = S(9); }), "interphase_us");
+  EXPECT_EQ(field_of([](auto& c) { c.pulse_width_us = 5; }), "pulse_width_us");
+  EXPECT_EQ(field_of([](auto& c) { c.pulse_width_us = 4096; }), "pulse_width_us");
+  EXPECT_EQ(field_of([](auto& c) { c.interphase_us = 9; }), "interphase_us");
   EXPECT_EQ(field_of([](auto& c) { c.frequency_hz = S(2001); }), "frequency_hz");     // period < 0.5 ms
   EXPECT_EQ(field_of([](auto& c) { c.frequency_hz = S(0.05); }), "frequency_hz");     // period > 16383 ms
   EXPECT_EQ(field_of([](auto& c) { c.frequency_hz = S(1500); }), "frequency_hz");     // pulse 700 µs > period 667 µs
@@ -90,9 +102,9 @@ TYPED_TEST(Stimulation, ProtocolRangesAreRefused) {
 TYPED_TEST(Stimulation, LimiterCutsAboveTheLimitAndSaysSo) {
   using S = TypeParam;
   StimulationConfig<S> c{};
-  c.pulse_width_us = S(1000);  // limit 40 mA
+  c.pulse_width_us = 1000;  // limit 40 mA
   const kneectl::StimulatorParams<S> st{};
-  const StimulationLimiter<S> lim(c, st, std::numeric_limits<S>::infinity(), S(0.01));
+  const StimulationLimiter<S> lim(c, st, c.max_current_mA(), S(0.01));
   const S u_50 = (S(50) - st.threshold_current_mA) / (st.saturation_current_mA - st.threshold_current_mA);
   const auto out = lim.limit(u_50, st.current_mA(u_50), S(0), 1);
   EXPECT_NEAR(static_cast<double>(out.current_mA), 40.0, 1e-4);
@@ -106,9 +118,10 @@ TYPED_TEST(Stimulation, LimiterCutsAboveTheLimitAndSaysSo) {
 
 TYPED_TEST(Stimulation, SlewLimitsRisesOnlyAndNeverAStop) {
   using S = TypeParam;
-  const StimulationConfig<S> c{};
+  StimulationConfig<S> c{};
+  c.max_current_rate_mA_s = S(100);  // 1 mA per tick
   const kneectl::StimulatorParams<S> st{};  // I_t 18.1, I_s 60
-  const StimulationLimiter<S> lim(c, st, S(100), S(0.01));  // 1 mA per tick
+  const StimulationLimiter<S> lim(c, st, c.max_current_mA(), S(0.01));
   // From off: the rise starts at the threshold.
   const auto from_off = lim.limit(S(1), S(60), S(0), 1);
   EXPECT_NEAR(static_cast<double>(from_off.current_mA), 19.1, 1e-4);
@@ -129,7 +142,7 @@ TYPED_TEST(Stimulation, SlewLimitsRisesOnlyAndNeverAStop) {
 TYPED_TEST(Stimulation, ControllerCurrentRisesNoFasterThanTheRate) {
   using S = TypeParam;
   kneectl::ControllerConfig<S> c{};
-  c.safety.max_current_rate_mA_s = S(50);  // 0.5 mA per 10 ms tick
+  c.stimulation.max_current_rate_mA_s = S(50);  // 0.5 mA per 10 ms tick
   ASSERT_TRUE(c.validate().ok());
   kneectl::HybridController<S> ctrl(c);
   S previous_mA = S(0);
@@ -213,7 +226,7 @@ TYPED_TEST(Stimulation, TakeOverStartsTheMotorFromTheEstimatedFesTorque) {
 TYPED_TEST(Stimulation, AllOffLatchesTheStimulatorFault) {
   using S = TypeParam;
   kneectl::ControllerConfig<S> c{};
-  c.safety.on_stimulator_fault = StimulatorFaultPolicy::all_off;
+  c.stimulation.on_stimulator_fault = StimulatorFaultPolicy::all_off;
   kneectl::HybridController<S> ctrl(c);
   for (int k = 0; k < 50; ++k) static_cast<void>(ctrl.tick(S(0.3)));
   ctrl.report_stimulator_fault(StimulatorFault::link_lost);
@@ -227,11 +240,11 @@ TYPED_TEST(Stimulation, AllOffLatchesTheStimulatorFault) {
 TYPED_TEST(Stimulation, ConfigRejectsAnUnknownPolicyAndANonPositiveRate) {
   using S = TypeParam;
   kneectl::ControllerConfig<S> c{};
-  c.safety.max_current_rate_mA_s = S(0);
+  c.stimulation.max_current_rate_mA_s = S(0);
   EXPECT_STREQ(c.validate().field, "max_current_rate_mA_s");
   c = kneectl::ControllerConfig<S>{};
   std::uint8_t bad = 7;
-  std::memcpy(&c.safety.on_stimulator_fault, &bad, 1);
+  std::memcpy(&c.stimulation.on_stimulator_fault, &bad, 1);
   EXPECT_STREQ(c.validate().field, "on_stimulator_fault");
 }
 
