@@ -69,6 +69,9 @@ endif()
 if(TARGET knee_fit)  # built only with Ceres (apps/CMakeLists.txt)
   install(TARGETS knee_fit RUNTIME COMPONENT runtime)
 endif()
+if(TARGET knee_rt)  # the real-time loop and the ScienceMode4 stimulator (issue 22)
+  install(TARGETS knee_rt RUNTIME COMPONENT runtime)
+endif()
 
 # ---- Debian package: cpack -G DEB -----------------------------------------------------
 # One package with everything installed above, under /usr. Depends from

@@ -294,11 +294,11 @@ void print_command(float theta, const kneectl_command& c) {
 // The invariants of one tick's command (kneectl.h, safety_supervisor.hpp).
 void check_command(const kneectl_params& p, bool stable, const kneectl_sample& in, const kneectl_command& c,
                    float previous_torque_Nm) {
-  constexpr std::uint32_t known_status = (1u << 12) - 1u;
+  constexpr std::uint32_t known_status = (1u << 15) - 1u;
   const bool faulted = c.fault != KNEECTL_FAULT_NONE;
   KNEECTL_FUZZ_CHECK(c.mode == KNEECTL_MODE_MOTOR || c.mode == KNEECTL_MODE_FES);
   KNEECTL_FUZZ_CHECK((c.status & ~known_status) == 0u);
-  KNEECTL_FUZZ_CHECK(c.fault <= KNEECTL_FAULT_INVALID_CALL);
+  KNEECTL_FUZZ_CHECK(c.fault <= KNEECTL_FAULT_STIMULATOR);
   KNEECTL_FUZZ_CHECK(((c.status & KNEECTL_STATUS_FAULT) != 0) == faulted);
   // A bad sample is a fault in the same tick.
   if (!std::isfinite(in.theta_rad)) KNEECTL_FUZZ_CHECK(faulted);

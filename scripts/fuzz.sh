@@ -30,7 +30,7 @@ set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${KNEECTL_FUZZ_BUILD:-$root/build/fuzz}
 work=${KNEECTL_FUZZ_WORK:-$build/runs}
-all_targets=(fuzz_config_text fuzz_config_overrides fuzz_capi fuzz_sweep_file)
+all_targets=(fuzz_config_text fuzz_config_overrides fuzz_capi fuzz_sweep_file fuzz_sm4_reply)
 
 mode=run
 if [[ ${1:-} == merge ]]; then

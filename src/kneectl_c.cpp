@@ -31,6 +31,8 @@ constexpr std::uint32_t remembered_fault_mask = 0xFFFFFF00u;
 // (the reference config's pointer to a caller-owned table) took it to
 // 1000 B, leaving 24 B, which is this reserve. The next growth past it means
 // a larger KNEECTL_CONTROLLER_STORAGE_BYTES and a new KNEECTL_API_VERSION.
+// Issue 22's stimulation config, current slew limit and pulse limiter took
+// it to 1048 B: the storage is 1280 B from API version 2 (232 B reserve).
 constexpr std::size_t storage_reserve_bytes = 24;
 static_assert(sizeof(Controller) <= KNEECTL_CONTROLLER_STORAGE_BYTES,
               "KNEECTL_CONTROLLER_STORAGE_BYTES too small for HybridController<float>");
@@ -48,7 +50,7 @@ static_assert(sizeof(kneectl::ControllerState<float>) <= 256, "controller run st
 // (AAPCS Cortex-M, x86-64, AArch64: uint64_t 8-aligned); the structs have no
 // interior padding. A change here is an ABI change: append fields only and
 // bump KNEECTL_API_VERSION.
-static_assert(KNEECTL_API_VERSION == 1u, "layout below is API version 1");
+static_assert(KNEECTL_API_VERSION == 2u, "layout below is API version 2 (v1 + issue 22: storage 1280 B)");
 #define KNEECTL_AT(type, field, offset) static_assert(offsetof(type, field) == (offset), #type "." #field)
 static_assert(sizeof(kneectl_reference_params) == 28);
 KNEECTL_AT(kneectl_reference_params, type, 0);
@@ -177,6 +179,20 @@ static_assert(KNEECTL_FAULT_OUTPUT_NOT_FINITE == code(FaultCause::output_not_fin
 static_assert(KNEECTL_FAULT_ESTIMATE_NOT_FINITE == code(FaultCause::estimate_not_finite));
 static_assert(KNEECTL_FAULT_SAMPLE_INCONSISTENT == code(FaultCause::sample_inconsistent));
 static_assert(KNEECTL_FAULT_INVALID_CALL == code(FaultCause::invalid_call));
+static_assert(KNEECTL_FAULT_STIMULATOR == code(FaultCause::stimulator));
+static_assert(KNEECTL_STATUS_DEGRADED == st::degraded);
+static_assert(KNEECTL_STATUS_PULSE_LIMITED == st::pulse_limited);
+static_assert(KNEECTL_STATUS_CURRENT_RATE_LIMITED == st::current_rate_limited);
+static_assert(KNEECTL_STIM_FAULT_ELECTRODE_ERROR == static_cast<int>(kneectl::StimulatorFault::electrode_error));
+static_assert(KNEECTL_STIM_FAULT_LINK_LOST == static_cast<int>(kneectl::StimulatorFault::link_lost));
+static_assert(KNEECTL_STIM_FAULT_BAD_REPLY == static_cast<int>(kneectl::StimulatorFault::bad_reply));
+static_assert(KNEECTL_STIM_FAULT_DEVICE_ERROR == static_cast<int>(kneectl::StimulatorFault::device_error));
+static_assert(sizeof(kneectl_stimulation) == 24);
+// The C API cannot set the stimulation config: its defaults must keep every
+// pulse limit at any cap the C API allows (≤ 130 mA), which is what lets the
+// firmware build leave the per-tick pulse limits out (stimulation.hpp).
+static_assert(kneectl::StimulationConfig<float>{}.validate(130.0f).ok(),
+              "the default stimulation config breaks a pulse limit at 130 mA");
 static_assert(KNEECTL_MODE_MOTOR == static_cast<int>(kneectl::Mode::motor));
 static_assert(KNEECTL_MODE_FES == static_cast<int>(kneectl::Mode::fes));
 static_assert(KNEECTL_REFERENCE_RAMP_HOLD == static_cast<int>(kneectl::ReferenceType::ramp_hold));
@@ -458,21 +474,33 @@ FaultCause held_fault(const kneectl_controller* ctrl) noexcept {
   if ((ctrl->initialized & remembered_fault_mask) == remembered_fault_magic) {
     const std::uint32_t code = ctrl->initialized & ~remembered_fault_mask;
     // Only a cause this library latches; anything else (stray memory) is still a fault.
-    return code >= 1u && code <= static_cast<std::uint32_t>(FaultCause::invalid_call) ? static_cast<FaultCause>(code)
-                                                                                      : FaultCause::invalid_call;
+    return code >= 1u && code <= static_cast<std::uint32_t>(FaultCause::stimulator) ? static_cast<FaultCause>(code)
+                                                                                    : FaultCause::invalid_call;
   }
   return FaultCause::none;
 }
 
+// The stimulator fault a controller in ctrl holds (none when not initialised).
+kneectl::StimulatorFault held_stimulator_fault(const kneectl_controller* ctrl) noexcept {
+  return initialized(ctrl) ? controller_of(ctrl)->stimulator_fault() : kneectl::StimulatorFault::none;
+}
+
 // ctrl is not initialised from here on, but keeps `held` for the next init.
-void forget_controller(kneectl_controller* ctrl, FaultCause held) noexcept {
+// A failed stimulator with no fault latched is remembered as the stimulator
+// fault (0 mA and 0 N·m after the next init): the low byte has no room for
+// the degraded mode, and a re-init must not revive the stimulator.
+void forget_controller(kneectl_controller* ctrl, FaultCause held, kneectl::StimulatorFault stimulator) noexcept {
+  if (held == FaultCause::none && stimulator != kneectl::StimulatorFault::none) held = FaultCause::stimulator;
   ctrl->initialized = held == FaultCause::none ? 0u : remembered_fault_magic | static_cast<std::uint32_t>(held);
 }
 
-// Constructs the controller in ctrl; a fault the storage held stays latched.
-kneectl_error construct(kneectl_controller* ctrl, const Config& c, FaultCause held) noexcept {
+// Constructs the controller in ctrl; a fault (or a failed stimulator) the
+// storage held stays latched.
+kneectl_error construct(kneectl_controller* ctrl, const Config& c, FaultCause held,
+                        kneectl::StimulatorFault stimulator) noexcept {
   Controller* controller = ::new (static_cast<void*>(ctrl->storage.bytes)) Controller(c);
   if (held != FaultCause::none) controller->latch_fault(held);  // at tick 0
+  if (stimulator != kneectl::StimulatorFault::none) controller->report_stimulator_fault(stimulator);
   ctrl->initialized = initialized_magic;
   return KNEECTL_OK;
 }
@@ -481,14 +509,15 @@ kneectl_error construct(kneectl_controller* ctrl, const Config& c, FaultCause he
 kneectl_error init_controller(kneectl_controller* ctrl, const kneectl_params* params, bool estimator) {
   if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
   const FaultCause held = held_fault(ctrl);
-  forget_controller(ctrl, held);
+  const kneectl::StimulatorFault stimulator = held_stimulator_fault(ctrl);
+  forget_controller(ctrl, held, stimulator);
   if (params == nullptr) return KNEECTL_ERROR_NULL;
   Config c{};
   c.estimator.enabled = estimator;  // validated with the rest; its defaults are valid
   const kneectl::ParamError e = to_config(*params, c);
   if (!e.ok()) return error_code(e);
   if (estimator) c.model.muscle.dynamics = c.observer;  // the C API's one muscle model
-  return construct(ctrl, c, held);
+  return construct(ctrl, c, held, stimulator);
 }
 
 // What an error return writes into the caller's command: the safe state,
@@ -643,12 +672,13 @@ kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_
                                         const kneectl_options* options) {
   if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
   const FaultCause held = held_fault(ctrl);
-  forget_controller(ctrl, held);
+  const kneectl::StimulatorFault stimulator = held_stimulator_fault(ctrl);
+  forget_controller(ctrl, held, stimulator);
   if (params == nullptr || options == nullptr) return KNEECTL_ERROR_NULL;
   Config c{};
   const kneectl::ParamError e = to_config(*params, *options, c);
   if (!e.ok()) return same_text(e.field, "options.struct_size") ? KNEECTL_ERROR_STRUCT_SIZE : error_code(e);
-  return construct(ctrl, c, held);
+  return construct(ctrl, c, held, stimulator);
 }
 
 uint32_t kneectl_api_version(void) { return KNEECTL_API_VERSION; }
@@ -719,7 +749,7 @@ kneectl_error kneectl_reset(kneectl_controller* ctrl) {
 kneectl_error kneectl_power_on_reset(kneectl_controller* ctrl) {
   if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
   if (!initialized(ctrl)) {
-    forget_controller(ctrl, FaultCause::none);
+    forget_controller(ctrl, FaultCause::none, kneectl::StimulatorFault::none);
     return KNEECTL_OK;
   }
   controller_of(ctrl)->power_on_reset();
@@ -793,6 +823,43 @@ kneectl_error kneectl_seed_fatigue_estimate(kneectl_controller* ctrl, float mu, 
   if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
   if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
   return controller_of(ctrl)->seed_fatigue_estimate(mu, activation) ? KNEECTL_OK : KNEECTL_ERROR_OUT_OF_RANGE;
+}
+
+kneectl_error kneectl_stimulation_of(const kneectl_controller* ctrl, const kneectl_command* command,
+                                     kneectl_stimulation* pulse) {
+  if (ctrl == nullptr || command == nullptr || pulse == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  const kneectl::BiphasicPulse<float> p = controller_of(ctrl)->config().stimulation.pulse(command->current_mA);
+  pulse->channel = p.channel;
+  pulse->ramp_pulses = p.ramp_pulses;
+  pulse->current_mA = p.current_mA;
+  pulse->pulse_width_us = p.pulse_width_us;
+  pulse->interphase_us = p.interphase_us;
+  pulse->period_ms = p.period_ms;
+  return KNEECTL_OK;
+}
+
+kneectl_error kneectl_report_stimulator_fault(kneectl_controller* ctrl, uint32_t cause) {
+  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (cause < KNEECTL_STIM_FAULT_ELECTRODE_ERROR || cause > KNEECTL_STIM_FAULT_DEVICE_ERROR)
+    return KNEECTL_ERROR_OUT_OF_RANGE;
+  controller_of(ctrl)->report_stimulator_fault(static_cast<kneectl::StimulatorFault>(cause));
+  return KNEECTL_OK;
+}
+
+kneectl_error kneectl_stimulator_fault(const kneectl_controller* ctrl, uint32_t* cause) {
+  if (ctrl == nullptr || cause == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  *cause = static_cast<std::uint32_t>(controller_of(ctrl)->stimulator_fault());
+  return KNEECTL_OK;
+}
+
+kneectl_error kneectl_clear_stimulator_fault(kneectl_controller* ctrl) {
+  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
+  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  controller_of(ctrl)->clear_stimulator_fault();
+  return KNEECTL_OK;
 }
 
 }  // extern "C"

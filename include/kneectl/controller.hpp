@@ -54,6 +54,8 @@ struct ControllerConfig {
   // the observer's open-loop μ̂ (the paper). On, it runs on `model`, and its
   // μ̂ (and strength) replace the observer's everywhere the controller uses them.
   FatigueEstimatorConfig<Scalar> estimator{};
+  // The pulse a current becomes and its limits (stimulation.hpp; issue 22).
+  StimulationConfig<Scalar> stimulation{};
 
   [[nodiscard]] constexpr ParamError reference_in_range() const noexcept;
 
@@ -95,6 +97,12 @@ struct ControllerConfig {
     // Below the threshold eq 4 cannot produce any current under the cap.
     if (!(safety.max_current_mA >= stimulator.threshold_current_mA))
       return {"max_current_mA", "a current >= the stimulator's threshold_current_mA"};
+    if (ParamError e = stimulation.validate_safety(); !e.ok()) return e;
+    if constexpr (kHasStimulationLimits) {
+      if (ParamError e = stimulation.validate(safety.max_current_mA); !e.ok()) return e;
+    } else if (stimulation.max_current_rate_mA_s < std::numeric_limits<Scalar>::infinity()) {
+      return {"max_current_rate_mA_s", "unset: this build has no current slew limit (KNEECTL_STIMULATION_LIMITS=0)"};
+    }
     // The safe state's damper must not drive the knee (kMaxFaultDampingPerInertiaRate);
     // an unusable model inertia refuses any damping.
     const Scalar damping_inertia_kgm2 = std::min(model.shank.inertia_kgm2, Scalar(kMaxDampingInertia_kgm2));  // NaN stays NaN
@@ -199,7 +207,9 @@ class HybridController {
         motor_pid_(config.motor_pid),
         fes_pid_(config.fes_pid),
         observer_(config.observer, dt_s_, config.observer_substeps),
-        estimator_(config.model, config.estimator, dt_s_, config.observer_substeps) {
+        estimator_(config.model, config.estimator, dt_s_, config.observer_substeps),
+        stimulation_limit_mA_(kHasStimulationLimits ? config.stimulation.max_current_mA()
+                                                    : Scalar(kProtocolMaxCurrent_mA)) {
     power_on_reset();
   }
 
@@ -210,20 +220,28 @@ class HybridController {
   void restore(const ControllerState<Scalar>& state) noexcept {
     const FaultCause latched = state_.safety.fault;
     const std::uint64_t latched_tick = state_.safety.fault_tick;
+    const StimulatorFault stimulator = state_.safety.stimulator_fault;
     state_ = state;
     if (latched != FaultCause::none && !state_.safety.faulted()) {
       state_.safety.fault = latched;
       state_.safety.fault_tick = latched_tick;
+    }
+    if (stimulator != StimulatorFault::none && state_.safety.stimulator_fault == StimulatorFault::none) {
+      state_.safety.stimulator_fault = stimulator;  // nor does it revive a failed stimulator
+      state_.safety.takeover_started = false;
     }
   }
 
   // Back to tick 0 with the same configuration. A latched fault survives
   // (issue 20): only clear_fault() on a valid sample, or power_on_reset(),
   // ends it; its tick becomes 0, the restart's.
+  // A failed stimulator stays failed too (clear_stimulator_fault() ends that).
   void reset() noexcept {
     const FaultCause latched = state_.safety.fault;
+    const StimulatorFault stimulator = state_.safety.stimulator_fault;
     power_on_reset();
     SafetySupervisor<Scalar>::latch(state_.safety, latched, 0);
+    state_.safety.stimulator_fault = stimulator;
   }
 
   // reset() that also forgets a latched fault: what construction does. For
@@ -265,6 +283,32 @@ class HybridController {
 
   [[nodiscard]] FaultCause fault() const noexcept { return state_.safety.fault; }
 
+  // The stimulator failed (the driver's or the HAL's report; issue 22).
+  // Latched until clear_stimulator_fault(); the first cause is kept. The next
+  // tick gives 0 mA, and with on_stimulator_fault: motor_takes_over the motor
+  // holds the knee from the estimated FES torque (status::degraded); with
+  // all_off it latches FaultCause::stimulator, 0 mA and 0 N·m.
+  void report_stimulator_fault(StimulatorFault cause) noexcept {
+    if (cause == StimulatorFault::none || state_.safety.stimulator_fault != StimulatorFault::none) return;
+    state_.safety.stimulator_fault = cause;
+    if (config_.stimulation.on_stimulator_fault == StimulatorFaultPolicy::all_off)
+      SafetySupervisor<Scalar>::latch(state_.safety, FaultCause::stimulator, state_.tick);
+  }
+  [[nodiscard]] StimulatorFault stimulator_fault() const noexcept { return state_.safety.stimulator_fault; }
+  // Ends a take-over (the stimulator works again): the scheduler may choose
+  // FES at its next decision, its loop starting from 0. A latched
+  // FaultCause::stimulator is cleared by clear_fault().
+  void clear_stimulator_fault() noexcept {
+    state_.safety.stimulator_fault = StimulatorFault::none;
+    state_.safety.takeover_started = false;
+    state_.fes_pid = PidState<Scalar>{};
+  }
+
+  // The pulse a command's current becomes (stimulation.hpp).
+  [[nodiscard]] BiphasicPulse<Scalar> pulse(const Command<Scalar>& cmd) const noexcept {
+    return config_.stimulation.pulse(cmd.current_mA);
+  }
+
   // Latches FaultCause::emergency_stop now; the next tick already commands the safe state.
   void emergency_stop() noexcept { latch_fault(FaultCause::emergency_stop); }
 
@@ -280,8 +324,12 @@ class HybridController {
   // loop's output equals what is applied now, and the derivative starts here.
   FaultCause clear_fault(const SensorSample<Scalar>& sample) noexcept {
     if (!state_.safety.faulted()) return FaultCause::none;
+    const StimulatorFault stimulator_fault = state_.safety.stimulator_fault;
+    const bool takeover_started = state_.safety.takeover_started;
     const FaultCause blocked = supervisor().clear(state_.safety, sample);
     if (blocked != FaultCause::none) return blocked;
+    state_.safety.stimulator_fault = stimulator_fault;  // a sensor clear does not revive the stimulator
+    state_.safety.takeover_started = takeover_started;
     const Scalar error_rad = reference_now() - sample.theta_rad;
     start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm, error_rad, Scalar(0), dt_s_);
     start_loop(fes_pid_, state_.fes_pid, Scalar(0), error_rad, Scalar(0), dt_s_);
@@ -394,6 +442,13 @@ class HybridController {
     const bool open_loop = config_.scheduler.type == SchedulerType::open_loop;
     // Reported only: the motor when the table drives the motor and not the muscle.
     if (open_loop && !(open.current_mA > Scalar(0)) && open.motor_torque_Nm != Scalar(0)) decision.mode = Mode::motor;
+    // A failed stimulator under motor_takes_over: the motor alone, whatever
+    // the scheduler says (its clock runs on).
+    const bool takeover = motor_takes_over();
+    if (takeover) {
+      decision.mode = Mode::motor;
+      cmd.status |= status::degraded;
+    }
     cmd.mode = decision.mode;
     cmd.stage = decision.stage;
 
@@ -401,16 +456,18 @@ class HybridController {
     // feed-forward asks for it: N·m per unit u at this θ, θ̇ and μ̂, the
     // muscle's estimated torque (observer's α̂) and the feed-forward.
     Model m{};
-    if ((blend || config_.handover.feedforward) && measurement_ok) m = model(theta_rad, theta_rate, cmd);
+    if ((blend || config_.handover.feedforward || takeover) && measurement_ok)
+      m = model(theta_rad, theta_rate, cmd, blend || takeover);
 
     // 4. transfer on the incoming loop; a blend starts it bumplessly instead
     const bool changed = decision.mode != state_.mode;
     if (changed) {
       cmd.status |= status::mode_changed;
-      if (!blend) Pid<Scalar>::transfer(incoming_state(decision.mode), config_.transfer);
+      if (!blend && !takeover) Pid<Scalar>::transfer(incoming_state(decision.mode), config_.transfer);
       state_.mode = decision.mode;
     }
-    if (blend && !open_loop) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
+    if (blend && !open_loop && !takeover) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
+    if (takeover && !state_.safety.takeover_started) start_takeover(m, cmd.error_rad, motor_rate, dt_s);
 
     // 5. the leading loop only (both during a blend), then the supervisor's
     // limits; nothing integrates while faulted
@@ -420,7 +477,8 @@ class HybridController {
       Scalar u_fes = Scalar(0);
       if (open_loop) {
         torque_Nm = open.motor_torque_Nm;
-        u_fes = u_of_current(config_.stimulator, open.current_mA);
+        // A failed stimulator gets no current, whatever the table says.
+        u_fes = takeover ? Scalar(0) : u_of_current(config_.stimulator, open.current_mA);
       } else if (decision.mode == Mode::motor && state_.handover != HandoverPhase::to_fes) {
         // The anti-windup sees the window the supervisor will apply; the
         // supervisor itself applies it (and says so in the status bits).
@@ -440,6 +498,9 @@ class HybridController {
       }
       out = supervisor.limit(state_.safety, torque_Nm, u_fes, theta_rad, elapsed, state_.tick);
       if (state_.safety.fault == FaultCause::output_not_finite) cmd.status |= status::output_not_finite;
+      // (Without the limits, a failed stimulator's 0 mA is the motor branch's
+      // u = 0 above; limit_stimulation() only says it again.)
+      if (kHasStimulationLimits && !state_.safety.faulted()) limit_stimulation(out, elapsed);
     } else {
       out = supervisor.safe_output(state_.safety);
     }
@@ -476,14 +537,17 @@ class HybridController {
   struct Model {
     Scalar per_u_Nm, inv_per_u, muscle_Nm, ff_Nm, ff_u;
   };
-  Model model(Scalar theta_rad, Scalar theta_rate, const Command<Scalar>& cmd) const noexcept {
+  // Out of line (firmware flash): only a blend, the feed-forward or a take-over call it.
+  // `muscle`: estimate the muscle's torque too (a blend, a take-over).
+  [[gnu::noinline]] Model model(Scalar theta_rad, Scalar theta_rate, const Command<Scalar>& cmd,
+                                bool muscle) const noexcept {
     Model m{};
     // The estimator's patient is s times the model's, its α̂ its own.
     const bool estimated = config_.estimator.enabled;
     m.per_u_Nm = muscle_torque_per_activation(config_.model, theta_rad, theta_rate) * cmd.fatigue_estimate;
     if (estimated) m.per_u_Nm *= state_.estimator.strength();
     if (m.per_u_Nm > Scalar(1e-3)) m.inv_per_u = Scalar(1) / m.per_u_Nm;
-    if (config_.handover.type == HandoverType::blend)
+    if (muscle)
       m.muscle_Nm = m.per_u_Nm * (estimated ? state_.estimator.activation() : state_.observer.activation);
     if (config_.handover.feedforward) {
       m.ff_Nm = holding_torque_Nm(config_.model, cmd.reference_rad);
@@ -542,6 +606,43 @@ class HybridController {
     else --state_.handover_ticks_left;
   }
 
+  // The first tick of a take-over. As a blend's FES→motor hand-over: the
+  // motor loop starts from what both actuators give the knee now (the
+  // muscle's part estimated from α̂), and the motor then gives what the
+  // decaying muscle no longer does (the model's muscle term in step 5). No
+  // fade: stimulation is 0 at once. Cold and out of line: once per session.
+  [[gnu::noinline, gnu::cold]] void start_takeover(const Model& m, Scalar error_rad, Scalar motor_rate,
+                                                   Scalar dt_s) noexcept {
+    start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm + m.muscle_Nm - m.ff_Nm, error_rad,
+               motor_rate, dt_s);
+    state_.handover = HandoverPhase::none;
+    state_.safety.takeover_started = true;
+  }
+
+  [[nodiscard]] bool motor_takes_over() const noexcept {
+    return state_.safety.stimulator_fault != StimulatorFault::none &&
+           config_.stimulation.on_stimulator_fault == StimulatorFaultPolicy::motor_takes_over;
+  }
+
+  // The pulse limits and the current slew limit after the supervisor's caps
+  // (stimulation.hpp); a failed stimulator gets 0 mA whatever was asked.
+  [[gnu::noinline]] void limit_stimulation(SafeOutput<Scalar>& out, std::uint32_t elapsed) const noexcept {
+    if (state_.safety.stimulator_fault != StimulatorFault::none) {
+      out.u_fes = Scalar(0);
+      out.current_mA = Scalar(0);
+      return;
+    }
+    if constexpr (kHasStimulationLimits) {
+      const StimulationLimiter<Scalar> limiter(config_.stimulation, config_.stimulator, stimulation_limit_mA_, dt_s_);
+      const auto limited = limiter.limit(out.u_fes, out.current_mA, state_.applied_u_fes, elapsed);
+      out.u_fes = limited.u_fes;
+      out.current_mA = limited.current_mA;
+      out.status |= limited.status;
+    } else {
+      static_cast<void>(elapsed);
+    }
+  }
+
   [[nodiscard]] PdtScheduler<Scalar> scheduler() const noexcept { return PdtScheduler<Scalar>(config_.scheduler); }
   [[nodiscard]] SafetySupervisor<Scalar> supervisor() const noexcept {
     return SafetySupervisor<Scalar>(config_.safety, config_.stimulator, dt_s_);
@@ -568,6 +669,7 @@ class HybridController {
   Pid<Scalar> fes_pid_;
   FatigueObserver<Scalar> observer_;
   EstimatorOf<Scalar> estimator_;
+  Scalar stimulation_limit_mA_;  // StimulationConfig::max_current_mA(), computed once (a square root)
   // The scheduler and the supervisor are built from config_ where they are
   // used (cheap: a copy and one division), so their configs are not held twice.
   ControllerState<Scalar> state_{};

@@ -18,6 +18,7 @@
 
 #include "kneectl/parameters.hpp"
 #include "kneectl/pid.hpp"
+#include "kneectl/stimulation.hpp"
 
 namespace kneectl {
 
@@ -50,6 +51,8 @@ enum class FaultCause : std::uint8_t {
   // A C API call failed (NULL sample, controller not initialised): the
   // command it wrote is the safe state. The C layer latches it; the core never does.
   invalid_call = 12,
+  // The stimulator failed under on_stimulator_fault: all_off (stimulation.hpp).
+  stimulator = 13,
 };
 
 // Plausibility bounds on the safety settings (docs/config.md gives each
@@ -102,7 +105,6 @@ struct SafetyConfig {
   // ends like any command; 0 = off (0 N·m). ControllerConfig::validate()
   // bounds b by kMaxFaultDampingPerInertiaRate.
   Scalar fault_damping_Nm_s_rad = Scalar(0);
-
   // Field names as in the C API (kneectl_safety_params).
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     // constexpr: folded at compile time, so no double arithmetic reaches firmware.
@@ -170,6 +172,12 @@ inline constexpr std::uint32_t ticks_missed = 1u << 10;        // the caller rep
 template <typename Scalar>
 struct SafetyState {
   FaultCause fault = FaultCause::none;  // the first cause, latched
+  // The stimulator's fault, latched apart from `fault` (with motor_takes_over
+  // the motor keeps driving); kept over clear(), cleared by
+  // HybridController::clear_stimulator_fault() or a reset. In the padding
+  // before fault_tick, so the run state does not grow.
+  StimulatorFault stimulator_fault = StimulatorFault::none;
+  bool takeover_started = false;  // the motor loop has been started from the estimated FES torque
   std::uint64_t fault_tick = 0;         // tick the fault latched on
   bool have_sample = false;             // a new, valid sample has been seen since start or clear
   Scalar last_theta_rad = Scalar(0);    // the last new sample

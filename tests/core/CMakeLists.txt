@@ -12,4 +12,5 @@ kneectl_add_gtest(core_tests
   safety_test.cpp
   safety_second_pass_test.cpp
   scheduler_test.cpp
+  stimulation_test.cpp
 )
