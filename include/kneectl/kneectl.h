@@ -310,7 +310,10 @@ kneectl_error kneectl_validate_params(const kneectl_params* params, const char**
  * one from a failed re-init), the new controller starts with that fault
  * latched, and only kneectl_clear_fault() on a valid sample, or
  * kneectl_power_on_reset(), ends it. Storage that never held a controller
- * (zeroed, as a static is at power-on) starts unlatched. */
+ * (zeroed, as a static is at power-on) starts unlatched.
+ * So zero the storage before its first init (a static, `= {0}` or memset):
+ * uninitialised stack storage that still holds an old, faulted controller
+ * (a reused stack slot) starts latched with that controller's fault. */
 kneectl_error kneectl_init(kneectl_controller* ctrl, const kneectl_params* params);
 
 /* Back to tick 0 with the same params: integrators, observer and scheduler

@@ -29,11 +29,11 @@ static int same_bits(float a, float b) { return memcmp(&a, &b, sizeof a) == 0; }
 static void test_error_paths(void) {
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   kneectl_command cmd;
   const char* field = NULL;
   const char* expected = NULL;
 
-  memset(&ctrl, 0, sizeof ctrl);
   kneectl_default_params(&params);
   CHECK(kneectl_validate_params(&params, &field, &expected) == KNEECTL_OK);
   CHECK(kneectl_init(NULL, &params) == KNEECTL_ERROR_NULL);
@@ -76,6 +76,7 @@ static void test_paper_scenario(void) {
   capi_helper_record* reference = malloc(capacity * sizeof *reference); /* host test, not the controller */
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   size_t n;
   size_t k;
   size_t mismatches = 0;

@@ -36,6 +36,7 @@ static int failures = 0;
 static void test_version_and_struct_size(void) {
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   kneectl_command cmd;
   const char* field = NULL;
   const char* expected = NULL;
@@ -173,6 +174,7 @@ static void test_every_field_named(void) {
     const field_case* c = &field_cases[i];
     kneectl_params params;
     kneectl_controller ctrl;
+    memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
     const char* field = "unset";
     const char* expected = NULL;
     kneectl_error rc;
@@ -248,6 +250,7 @@ static void check_fault(const char* name, kneectl_sample bad, uint32_t cause, kn
                         uint32_t clear_blocker) {
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   kneectl_command cmd;
   uint32_t seq = start_driving(&ctrl, &params);
   uint32_t got_cause = 99u;
@@ -293,6 +296,7 @@ static void check_fault(const char* name, kneectl_sample bad, uint32_t cause, kn
 static void test_faults(void) {
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   kneectl_command cmd;
   kneectl_sample s;
   kneectl_sample nan_sample = sample_at(NAN, 20u);
@@ -380,6 +384,7 @@ static void test_faults(void) {
 static void test_fatigue_seed(void) {
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   kneectl_command cmd;
   float mu = -1.0f;
   float saved;
@@ -426,6 +431,7 @@ static void test_fatigue_seed(void) {
 static void test_fatigue_std(void) {
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   kneectl_command cmd;
   float sd = 0.0f;
   float mu = -1.0f;

@@ -3,12 +3,14 @@
  * installed prefix by tests/package_test.cmake, through find_package
  * (CMakeLists.txt here) and through pkg-config, static and shared. */
 #include <stdio.h>
+#include <string.h>
 
 #include "kneectl/kneectl.h"
 
 int main(void) {
   kneectl_params params;
   kneectl_controller ctrl;
+  memset(&ctrl, 0, sizeof ctrl); /* storage starts zeroed (kneectl.h, kneectl_init) */
   kneectl_command cmd;
   int k;
 
