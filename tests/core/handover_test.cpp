@@ -9,13 +9,14 @@
 
 #include "kneectl/controller.hpp"
 
+#include "scalar_test_support.hpp"
+
 namespace kneectl {
 namespace {
 
 template <typename Scalar>
 class Handover : public ::testing::Test {};
-using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(Handover, Scalars);
+TYPED_TEST_SUITE(Handover, kneectl::test::Scalars);
 
 template <typename Scalar>
 Scalar tol(double rel, double value) {

@@ -11,18 +11,16 @@
 #include "kneectl/closed_loop.hpp"
 #include "kneectl/controller.hpp"
 
+#include "scalar_test_support.hpp"
+
 namespace kneectl {
 namespace {
 
-template <typename Scalar>
-class OpenLoopCore : public ::testing::Test {};
-using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(OpenLoopCore, Scalars);
+using kneectl::test::deg;
 
 template <typename Scalar>
-Scalar deg(double d) {
-  return static_cast<Scalar>(d * std::numbers::pi / 180.0);
-}
+class OpenLoopCore : public ::testing::Test {};
+TYPED_TEST_SUITE(OpenLoopCore, kneectl::test::Scalars);
 
 TYPED_TEST(OpenLoopCore, TableHoldsEachRowUntilTheNext) {
   using S = TypeParam;

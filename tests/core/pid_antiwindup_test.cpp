@@ -20,6 +20,8 @@
 #include "kneectl/controller.hpp"
 #include "kneectl/pid.hpp"
 
+#include "scalar_test_support.hpp"
+
 namespace {
 
 using kneectl::AntiWindup;
@@ -31,8 +33,7 @@ using kneectl::PidState;
 
 template <typename Scalar>
 class PidOptions : public ::testing::Test {};
-using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(PidOptions, Scalars);
+TYPED_TEST_SUITE(PidOptions, kneectl::test::Scalars);
 
 template <typename Scalar>
 constexpr Scalar kDt = Scalar(0.01);

@@ -9,6 +9,8 @@
 #include "kneectl/controller.hpp"
 #include "kneectl/reference.hpp"
 
+#include "scalar_test_support.hpp"
+
 namespace {
 
 template <typename Scalar>
@@ -26,8 +28,7 @@ kneectl::ReferenceTable<Scalar> ramp_table(std::uint64_t start) {
 
 template <typename Scalar>
 class TableReference : public ::testing::Test {};
-using Scalars = ::testing::Types<float, double>;
-TYPED_TEST_SUITE(TableReference, Scalars);
+TYPED_TEST_SUITE(TableReference, kneectl::test::Scalars);
 
 TYPED_TEST(TableReference, InterpolatesByTickAtAnySessionLength) {
   using S = TypeParam;

@@ -14,27 +14,17 @@
 #include "kneectl/closed_loop.hpp"
 #include "kneectl/controller.hpp"
 
+#include "scalar_test_support.hpp"
+
 namespace {
+
+using kneectl::test::deg;
+using kneectl::test::counted;
 
 using kneectl::FaultCause;
 using kneectl::SchedulerType;
 using kneectl::SensorSample;
 namespace status = kneectl::status;
-
-template <typename Scalar>
-constexpr Scalar deg(double d) {
-  return static_cast<Scalar>(d * std::numbers::pi / 180.0);
-}
-
-template <typename Scalar>
-SensorSample<Scalar> counted(Scalar theta_rad, std::uint32_t sequence, std::uint32_t missed_ticks = 0) {
-  SensorSample<Scalar> s{};
-  s.theta_rad = theta_rad;
-  s.sequence = sequence;
-  s.has_sequence = true;
-  s.missed_ticks = missed_ticks;
-  return s;
-}
 
 template <typename Scalar>
 kneectl::ControllerConfig<Scalar> held_at_half_radian(SchedulerType type) {
@@ -56,8 +46,7 @@ void expect_safe(const kneectl::Command<Scalar>& cmd, FaultCause cause) {
 
 template <typename Scalar>
 class SafetySecondPass : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(SafetySecondPass, Scalars);
+TYPED_TEST_SUITE(SafetySecondPass, kneectl::test::Scalars);
 
 // ---- 1. a repeated counter hides a jump ------------------------------------------
 

@@ -12,18 +12,18 @@
 
 #include "kneectl/controller.hpp"
 
+#include "scalar_test_support.hpp"
+
 namespace {
+
+using kneectl::test::deg;
+using kneectl::test::sample;
 
 using kneectl::FaultCause;
 using kneectl::Mode;
 using kneectl::SchedulerType;
 using kneectl::SensorSample;
 namespace status = kneectl::status;
-
-template <typename Scalar>
-constexpr Scalar deg(double d) {
-  return static_cast<Scalar>(d * std::numbers::pi / 180.0);
-}
 
 template <typename Scalar>
 kneectl::ControllerConfig<Scalar> config_for(SchedulerType type) {
@@ -33,18 +33,8 @@ kneectl::ControllerConfig<Scalar> config_for(SchedulerType type) {
 }
 
 template <typename Scalar>
-SensorSample<Scalar> sample(Scalar theta_rad, std::uint32_t sequence = 0, bool has_sequence = false) {
-  SensorSample<Scalar> s{};
-  s.theta_rad = theta_rad;
-  s.sequence = sequence;
-  s.has_sequence = has_sequence;
-  return s;
-}
-
-template <typename Scalar>
 class Safety : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(Safety, Scalars);
+TYPED_TEST_SUITE(Safety, kneectl::test::Scalars);
 
 // ---- output limits -------------------------------------------------------------
 

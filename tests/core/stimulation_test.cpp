@@ -10,6 +10,8 @@
 
 #include "kneectl/controller.hpp"
 
+#include "scalar_test_support.hpp"
+
 namespace {
 
 using kneectl::FaultCause;
@@ -23,8 +25,7 @@ namespace status = kneectl::status;
 
 template <typename Scalar>
 class Stimulation : public ::testing::Test {};
-using Scalars = ::testing::Types<double, float>;
-TYPED_TEST_SUITE(Stimulation, Scalars);
+TYPED_TEST_SUITE(Stimulation, kneectl::test::Scalars);
 
 TYPED_TEST(Stimulation, DefaultPulseIsBiphasicAt40HzOnChannel1) {
   using S = TypeParam;
