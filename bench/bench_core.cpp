@@ -32,17 +32,16 @@ const kneectl::bench::PaperTrajectory<Scalar>& trajectory() {
   return *traj;
 }
 
-// One controller tick on the θ the closed loop measures, cycling through the
-// paper run (the controller is reset where the run restarts, 1 in 10,001).
-template <typename Scalar>
-void BM_ControllerTick(benchmark::State& state) {
-  const auto& traj = trajectory<Scalar>();
-  kneectl::HybridController<Scalar> controller(kneectl::bench::paper_config<Scalar>().controller);
+// Ticks `controller` once an iteration on input(k), the k-th record of the
+// paper run, restarting it (power-on reset) where the run ends: 1 tick in
+// 10,001. The input and the command pass through DoNotOptimize.
+template <typename Scalar, typename Input>
+void tick_along(benchmark::State& state, kneectl::HybridController<Scalar>& controller, Input input) {
   std::size_t k = 0;
   for (auto _ : state) {
-    Scalar theta = traj.theta[k];
-    benchmark::DoNotOptimize(theta);
-    const kneectl::Command<Scalar> cmd = controller.tick(theta);
+    auto sample = input(k);
+    benchmark::DoNotOptimize(sample);
+    const kneectl::Command<Scalar> cmd = controller.tick(sample);
     benchmark::DoNotOptimize(cmd);
     if (++k == kPaperRecords) {
       k = 0;
@@ -50,6 +49,15 @@ void BM_ControllerTick(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+
+// One controller tick on the θ the closed loop measures, cycling through the
+// paper run (the controller is reset where the run restarts, 1 in 10,001).
+template <typename Scalar>
+void BM_ControllerTick(benchmark::State& state) {
+  const auto& traj = trajectory<Scalar>();
+  kneectl::HybridController<Scalar> controller(kneectl::bench::paper_config<Scalar>().controller);
+  tick_along(state, controller, [&](std::size_t k) { return traj.theta[k]; });
 }
 BENCHMARK_TEMPLATE(BM_ControllerTick, double);
 BENCHMARK_TEMPLATE(BM_ControllerTick, float);
@@ -63,18 +71,7 @@ void BM_ControllerTickEstimator(benchmark::State& state) {
   kneectl::ControllerConfig<Scalar> config = kneectl::bench::paper_config<Scalar>().controller;
   config.estimator.enabled = true;
   kneectl::HybridController<Scalar> controller(config);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    Scalar theta = traj.theta[k];
-    benchmark::DoNotOptimize(theta);
-    const kneectl::Command<Scalar> cmd = controller.tick(theta);
-    benchmark::DoNotOptimize(cmd);
-    if (++k == kPaperRecords) {
-      k = 0;
-      controller.power_on_reset();
-    }
-  }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+  tick_along(state, controller, [&](std::size_t k) { return traj.theta[k]; });
 }
 BENCHMARK_TEMPLATE(BM_ControllerTickEstimator, double);
 BENCHMARK_TEMPLATE(BM_ControllerTickEstimator, float);
@@ -86,21 +83,13 @@ void BM_ControllerTickProtected(benchmark::State& state) {
   static kneectl::bench::PaperTrajectory<Scalar> traj;
   kneectl::bench::record_paper_trajectory(traj);
   kneectl::HybridController<Scalar> controller(kneectl::bench::protected_controller<Scalar>());
-  std::size_t k = 0;
-  kneectl::SensorSample<Scalar> sample{};
-  sample.has_sequence = true;
-  for (auto _ : state) {
+  tick_along(state, controller, [&](std::size_t k) {
+    kneectl::SensorSample<Scalar> sample{};
     sample.theta_rad = traj.theta[k];
     sample.sequence = static_cast<std::uint32_t>(k);
-    benchmark::DoNotOptimize(sample);
-    const kneectl::Command<Scalar> cmd = controller.tick(sample);
-    benchmark::DoNotOptimize(cmd);
-    if (++k == kPaperRecords) {
-      k = 0;
-      controller.power_on_reset();
-    }
-  }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+    sample.has_sequence = true;
+    return sample;
+  });
 }
 BENCHMARK_TEMPLATE(BM_ControllerTickProtected, double);
 BENCHMARK_TEMPLATE(BM_ControllerTickProtected, float);
@@ -112,18 +101,7 @@ void BM_ControllerTickObserverSubsteps(benchmark::State& state) {
   auto config = kneectl::bench::paper_config<double>().controller;
   config.observer_substeps = static_cast<std::uint32_t>(state.range(0));
   kneectl::HybridController<double> controller(config);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    double theta = traj.theta[k];
-    benchmark::DoNotOptimize(theta);
-    const kneectl::Command<double> cmd = controller.tick(theta);
-    benchmark::DoNotOptimize(cmd);
-    if (++k == kPaperRecords) {
-      k = 0;
-      controller.power_on_reset();
-    }
-  }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+  tick_along(state, controller, [&](std::size_t k) { return traj.theta[k]; });
 }
 BENCHMARK(BM_ControllerTickObserverSubsteps)->ArgName("observer_substeps")->Arg(1)->Arg(2)->Arg(4)->Arg(10);
 

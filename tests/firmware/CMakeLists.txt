@@ -98,26 +98,56 @@ ExternalProject_Add(kneectl_firmware
   USES_TERMINAL_BUILD ON)
 
 set(fw_dir ${CMAKE_CURRENT_SOURCE_DIR})
-add_test(NAME firmware_paper_qemu
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_ELF}
-          -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt -DEXPECT_STATUS=0
-          -DEXPECT_TEXT=kneectl-figures-end -P ${fw_dir}/run_qemu.cmake)
+# Every fw_rt* run is under -icount shift=7: 128 ns of virtual time per
+# instruction (a 10 ms tick has room for 78,125), idle time skipped.
+set(fw_icount_shift 7)
+
+# fw_qemu_test(NAME ELF elf OUTPUT file STATUS n [TEXTS "a|b"] [BLOB file] [ICOUNT])
+# One firmware image run on QEMU by run_qemu.cmake: its exit status must be n
+# and every text of TEXTS must appear in what it printed (kept in OUTPUT).
+# ICOUNT runs it under -icount; BLOB loads a parameter block into its sector.
+function(fw_qemu_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "ICOUNT" "ELF;OUTPUT;STATUS;TEXTS;BLOB" "")
+  set(args -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${arg_ELF} -DOUTPUT=${arg_OUTPUT} -DEXPECT_STATUS=${arg_STATUS})
+  if(arg_ICOUNT)
+    list(APPEND args -DICOUNT_SHIFT=${fw_icount_shift})
+  endif()
+  if(arg_BLOB)
+    list(APPEND args -DPARAMS_BLOB=${arg_BLOB})
+  endif()
+  if(arg_TEXTS)
+    list(APPEND args "-DEXPECT_TEXTS=${arg_TEXTS}")
+  endif()
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} ${args} -P ${fw_dir}/run_qemu.cmake)
+endfunction()
+
+# fw_matches_paper(FIGURES_TEST TRACE_TEST OUTPUT FIXTURE): a paper run's
+# output has the host double run's figures (the tolerances of issue 6) and the
+# same bits at every tick as the loop in main (fw.elf).
+function(fw_matches_paper figures_test trace_test output fixture)
+  add_test(NAME ${figures_test} COMMAND fw_host_reference --compare ${output})
+  add_test(NAME ${trace_test}
+    COMMAND fw_host_reference --same-trace ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt ${output})
+  set_tests_properties(${figures_test} PROPERTIES FIXTURES_REQUIRED ${fixture})
+  set_tests_properties(${trace_test} PROPERTIES FIXTURES_REQUIRED "${fixture};firmware_paper_output")
+endfunction()
+
+fw_qemu_test(firmware_paper_qemu
+  ELF ${KNEECTL_FW_ELF} OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt STATUS 0
+  TEXTS "kneectl-figures-end")
 set_tests_properties(firmware_paper_qemu PROPERTIES FIXTURES_SETUP firmware_paper_output TIMEOUT 300)
 
 add_test(NAME firmware_matches_host
   COMMAND fw_host_reference --compare ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt)
 set_tests_properties(firmware_matches_host PROPERTIES FIXTURES_REQUIRED firmware_paper_output)
 
-add_test(NAME firmware_ctrl_only_qemu
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_CTRL_ELF}
-          -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/fw_ctrl_only_output.txt -DEXPECT_STATUS=0
-          "-DEXPECT_TEXT=ctrl_only ok" -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_ctrl_only_qemu
+  ELF ${KNEECTL_FW_CTRL_ELF} OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fw_ctrl_only_output.txt STATUS 0
+  TEXTS "ctrl_only ok")
 
 # A failing firmware must fail its test: the exit status reaches ctest.
-add_test(NAME firmware_exit_status_propagates
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_EXIT_ELF}
-          -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/fw_exit_status_output.txt -DEXPECT_STATUS=7
-          -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_exit_status_propagates
+  ELF ${KNEECTL_FW_EXIT_ELF} OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fw_exit_status_output.txt STATUS 7)
 
 add_test(NAME firmware_no_heap_no_double
   COMMAND ${CMAKE_COMMAND} -DNM=${KNEECTL_ARM_NM} "-DELFS=${KNEECTL_FW_ELF}$<SEMICOLON>${KNEECTL_FW_CTRL_ELF}"
@@ -137,34 +167,20 @@ set_tests_properties(firmware_paper_qemu firmware_matches_host firmware_ctrl_onl
   PROPERTIES LABELS firmware)
 
 # ---- issue 14: the firmware as firmware (docs/firmware.md) --------------------
-# Every fw_rt* run is under -icount shift=7: 128 ns of virtual time per
-# instruction (a 10 ms tick has room for 78,125), idle time skipped.
-set(fw_icount_shift 7)
 set(fw_rt_out ${CMAKE_CURRENT_BINARY_DIR})
 # The paper scenario through the SysTick interrupt path, default parameters.
-add_test(NAME firmware_rt_paper_qemu
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_default.elf
-          -DOUTPUT=${fw_rt_out}/fw_rt_default_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
-          "-DEXPECT_TEXTS=rt run ok|rt_overruns 0|rt_missed_ticks 0|kneectl-figures-end" -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_rt_paper_qemu
+  ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_default.elf OUTPUT ${fw_rt_out}/fw_rt_default_output.txt STATUS 0 ICOUNT
+  TEXTS "rt run ok|rt_overruns 0|rt_missed_ticks 0|kneectl-figures-end")
 set_tests_properties(firmware_rt_paper_qemu PROPERTIES FIXTURES_SETUP firmware_rt_output TIMEOUT 300)
-# Same figures as the host double run (the tolerances of issue 6) ...
-add_test(NAME firmware_rt_matches_host
-  COMMAND fw_host_reference --compare ${fw_rt_out}/fw_rt_default_output.txt)
-# ... and the same bits at every tick as the loop in main (fw.elf).
-add_test(NAME firmware_rt_same_bits_as_main_loop
-  COMMAND fw_host_reference --same-trace ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt
-          ${fw_rt_out}/fw_rt_default_output.txt)
-set_tests_properties(firmware_rt_matches_host PROPERTIES FIXTURES_REQUIRED firmware_rt_output)
-set_tests_properties(firmware_rt_same_bits_as_main_loop PROPERTIES
-  FIXTURES_REQUIRED "firmware_rt_output;firmware_paper_output")
+fw_matches_paper(firmware_rt_matches_host firmware_rt_same_bits_as_main_loop
+  ${fw_rt_out}/fw_rt_default_output.txt firmware_rt_output)
 
 # A tick that hangs on purpose at tick 500: the watchdog (NMI) takes the
 # outputs to 0 N·m / 0 mA (they were live: 20 mA of stimulation before).
-add_test(NAME firmware_rt_watchdog_safe_state
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_hang.elf
-          -DOUTPUT=${fw_rt_out}/fw_rt_hang_output.txt -DEXPECT_STATUS=66 -DICOUNT_SHIFT=${fw_icount_shift}
-          "-DEXPECT_TEXTS=hal_fault source 2 code 0 sample 500|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|hal_actuators level 0.000000|FAULT watchdog"
-          -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_rt_watchdog_safe_state
+  ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_hang.elf OUTPUT ${fw_rt_out}/fw_rt_hang_output.txt STATUS 66 ICOUNT
+  TEXTS "hal_fault source 2 code 0 sample 500|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|hal_actuators level 0.000000|FAULT watchdog")
 # The product image with a hung tick: watchdog NMI, reset on the second
 # expiry, then no tick runs again (fault latch).
 add_test(NAME firmware_rt_product_watchdog_reset_stays_safe
@@ -173,17 +189,13 @@ add_test(NAME firmware_rt_product_watchdog_reset_stays_safe
           -P ${fw_dir}/watchdog_reset.cmake)
 # A tick that runs 1.5 periods at tick 500: counted as an overrun; the next
 # tick runs late but runs (no release lost, no fault), within the watchdog.
-add_test(NAME firmware_rt_overrun_counted
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_stall.elf
-          -DOUTPUT=${fw_rt_out}/fw_rt_stall_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
-          "-DEXPECT_TEXTS=rt run ok|rt_overruns 1|rt_missed_ticks 0|rt_isr_max_tick 500|rt_faults_reported 0"
-          -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_rt_overrun_counted
+  ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_stall.elf OUTPUT ${fw_rt_out}/fw_rt_stall_output.txt STATUS 0 ICOUNT
+  TEXTS "rt run ok|rt_overruns 1|rt_missed_ticks 0|rt_isr_max_tick 500|rt_faults_reported 0")
 # A tick that executes an undefined instruction at tick 500: HardFault, safe first.
-add_test(NAME firmware_rt_hardfault_safe_state
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_fault.elf
-          -DOUTPUT=${fw_rt_out}/fw_rt_fault_output.txt -DEXPECT_STATUS=67 -DICOUNT_SHIFT=${fw_icount_shift}
-          "-DEXPECT_TEXTS=hal_fault source 3|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|FAULT HardFault"
-          -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_rt_hardfault_safe_state
+  ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_fault.elf OUTPUT ${fw_rt_out}/fw_rt_fault_output.txt STATUS 67 ICOUNT
+  TEXTS "hal_fault source 3|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|FAULT HardFault")
 
 # Instructions per tick (icount_report.cmake). Bounds from the measurement at
 # issue 14 (see docs/firmware.md): controller + supervisor worst tick 961
@@ -191,10 +203,9 @@ add_test(NAME firmware_rt_hardfault_safe_state
 # whole SysTick handler of fw_rt_default 1,082, bound 1,500 (+39 %, room for
 # a HAL that does more than this one). The issue's target, 5,000, is checked
 # as well.
-add_test(NAME firmware_rt_cost_qemu
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt_cost.elf
-          -DOUTPUT=${fw_rt_out}/fw_rt_cost_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
-          "-DEXPECT_TEXTS=rt run ok|rt_sup_max_counts" -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_rt_cost_qemu
+  ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_cost.elf OUTPUT ${fw_rt_out}/fw_rt_cost_output.txt STATUS 0 ICOUNT
+  TEXTS "rt run ok|rt_sup_max_counts")
 set_tests_properties(firmware_rt_cost_qemu PROPERTIES FIXTURES_SETUP firmware_rt_cost_output TIMEOUT 300)
 add_test(NAME firmware_rt_instructions_per_tick
   COMMAND ${CMAKE_COMMAND} "-DOUTPUTS=${fw_rt_out}/fw_rt_default_output.txt$<SEMICOLON>${fw_rt_out}/fw_rt_cost_output.txt"
@@ -225,40 +236,27 @@ add_test(NAME firmware_rt_no_heap_no_double
 # off and no tick runs (exit status 5).
 set(fw_rt_blob_tests)
 if(TARGET knee_sim)
-  add_test(NAME firmware_rt_paper_blob_qemu
-    COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt.elf
-            -DOUTPUT=${fw_rt_out}/fw_rt_blob_output.txt -DEXPECT_STATUS=0 -DICOUNT_SHIFT=${fw_icount_shift}
-            -DPARAMS_BLOB=${fw_blob_dir}/paper.bin "-DEXPECT_TEXTS=rt run ok|kneectl-figures-end"
-            -P ${fw_dir}/run_qemu.cmake)
+  fw_qemu_test(firmware_rt_paper_blob_qemu
+    ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt.elf OUTPUT ${fw_rt_out}/fw_rt_blob_output.txt STATUS 0 BLOB ${fw_blob_dir}/paper.bin ICOUNT
+    TEXTS "rt run ok|kneectl-figures-end")
   set_tests_properties(firmware_rt_paper_blob_qemu PROPERTIES FIXTURES_REQUIRED fw_paper_blob
                        FIXTURES_SETUP firmware_rt_blob_output TIMEOUT 300)
-  add_test(NAME firmware_rt_paper_blob_matches_host
-    COMMAND fw_host_reference --compare ${fw_rt_out}/fw_rt_blob_output.txt)
-  add_test(NAME firmware_rt_paper_blob_same_bits
-    COMMAND fw_host_reference --same-trace ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt
-            ${fw_rt_out}/fw_rt_blob_output.txt)
-  set_tests_properties(firmware_rt_paper_blob_matches_host PROPERTIES FIXTURES_REQUIRED firmware_rt_blob_output)
-  set_tests_properties(firmware_rt_paper_blob_same_bits PROPERTIES
-    FIXTURES_REQUIRED "firmware_rt_blob_output;firmware_paper_output")
+  fw_matches_paper(firmware_rt_paper_blob_matches_host firmware_rt_paper_blob_same_bits
+    ${fw_rt_out}/fw_rt_blob_output.txt firmware_rt_blob_output)
   list(APPEND fw_rt_blob_tests firmware_rt_paper_blob_qemu firmware_rt_paper_blob_matches_host
        firmware_rt_paper_blob_same_bits)
   foreach(kind IN LISTS fw_bad_blob_kinds)
-    add_test(NAME firmware_rt_refuses_${kind}
-      COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt.elf
-              -DOUTPUT=${fw_rt_out}/fw_rt_bad_${kind}_output.txt -DEXPECT_STATUS=5 -DICOUNT_SHIFT=${fw_icount_shift}
-              -DPARAMS_BLOB=${fw_blob_dir}/bad_${kind}.bin
-              "-DEXPECT_TEXTS=params refused: ${kind}|hal_fault source 9|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|rt_ticks 0"
-              -P ${fw_dir}/run_qemu.cmake)
+    fw_qemu_test(firmware_rt_refuses_${kind}
+      ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt.elf OUTPUT ${fw_rt_out}/fw_rt_bad_${kind}_output.txt STATUS 5 BLOB ${fw_blob_dir}/bad_${kind}.bin ICOUNT
+      TEXTS "params refused: ${kind}|hal_fault source 9|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|rt_ticks 0")
     set_tests_properties(firmware_rt_refuses_${kind} PROPERTIES FIXTURES_REQUIRED fw_bad_blob_${kind})
     list(APPEND fw_rt_blob_tests firmware_rt_refuses_${kind})
   endforeach()
 endif()
 # No block at all (an empty sector): refused as "magic".
-add_test(NAME firmware_rt_refuses_missing_blob
-  COMMAND ${CMAKE_COMMAND} -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${KNEECTL_FW_BINARY_DIR}/fw_rt.elf
-          -DOUTPUT=${fw_rt_out}/fw_rt_no_blob_output.txt -DEXPECT_STATUS=5 -DICOUNT_SHIFT=${fw_icount_shift}
-          "-DEXPECT_TEXTS=params refused: magic|hal_actuators enabled 0 torque_Nm 0.000000|rt_ticks 0"
-          -P ${fw_dir}/run_qemu.cmake)
+fw_qemu_test(firmware_rt_refuses_missing_blob
+  ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt.elf OUTPUT ${fw_rt_out}/fw_rt_no_blob_output.txt STATUS 5 ICOUNT
+  TEXTS "params refused: magic|hal_actuators enabled 0 torque_Nm 0.000000|rt_ticks 0")
 list(APPEND fw_rt_blob_tests firmware_rt_refuses_missing_blob)
 
 set_tests_properties(${fw_rt_blob_tests} firmware_rt_paper_qemu firmware_rt_matches_host firmware_rt_same_bits_as_main_loop

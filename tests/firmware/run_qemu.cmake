@@ -1,7 +1,7 @@
 # Runs one firmware ELF on QEMU mps2-an386 with semihosting, writes what the
 # firmware printed to OUTPUT, echoes it, reports the wall time and checks the
 # exit status (carried by semihosting SYS_EXIT / SYS_EXIT_EXTENDED).
-#   cmake -DQEMU=… -DELF=… -DOUTPUT=… [-DEXPECT_STATUS=0] [-DEXPECT_TEXT=…] [-DTIMEOUT=…] -P run_qemu.cmake
+#   cmake -DQEMU=… -DELF=… -DOUTPUT=… [-DEXPECT_STATUS=0] [-DTIMEOUT=…] -P run_qemu.cmake
 # Issue 14 additions:
 #   -DICOUNT_SHIFT=N    run with -icount shift=N,align=off,sleep=off (each
 #                       instruction is 2^N ns of virtual time; idle time is
@@ -59,12 +59,6 @@ if(qemu_stdout OR qemu_stderr)
 endif()
 if(NOT "${status}" STREQUAL "${EXPECT_STATUS}")
   message(FATAL_ERROR "firmware exit status ${status}, expected ${EXPECT_STATUS}")
-endif()
-if(DEFINED EXPECT_TEXT)
-  string(FIND "${printed}" "${EXPECT_TEXT}" at)
-  if(at EQUAL -1)
-    message(FATAL_ERROR "firmware output lacks \"${EXPECT_TEXT}\"")
-  endif()
 endif()
 if(DEFINED EXPECT_TEXTS)
   string(REPLACE "|" ";" texts "${EXPECT_TEXTS}")
