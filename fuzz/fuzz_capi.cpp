@@ -406,6 +406,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   float last_reference = 0.0f;
   float previous_torque = 0.0f;
   SourceMirror source{};
+  // A valid re-init keeps the latched cause and starts the tick count, the
+  // rate limit's memory and the sensor-counter rule afresh.
+  const auto reinit_keeps_the_latch = [&] {
+    KNEECTL_FUZZ_CHECK(init_now() == KNEECTL_OK);
+    std::uint32_t cause = 99;
+    KNEECTL_FUZZ_CHECK(kneectl_fault(&ctrl, &cause, nullptr) == KNEECTL_OK && cause == latched);
+    expected_tick = 0;
+    previous_torque = 0.0f;
+    source = SourceMirror{};
+  };
   const auto run = [&](float th) {
     sample.theta_rad = th;
     if (sample.has_sequence != 0) sample.sequence += sequence_step;
@@ -452,12 +462,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           sample.missed_ticks = 1u + in.u8() % 6u;
           break;
         case 3: {  // a valid re-init: the latch survives it
-          KNEECTL_FUZZ_CHECK(init_now() == KNEECTL_OK);
-          std::uint32_t cause = 99;
-          KNEECTL_FUZZ_CHECK(kneectl_fault(&ctrl, &cause, nullptr) == KNEECTL_OK && cause == latched);
-          expected_tick = 0;
-          previous_torque = 0.0f;
-          source = SourceMirror{};
+          reinit_keeps_the_latch();
           continue;
         }
         case 4: {  // a failed re-init: safe commands until a good one, which keeps the latch
@@ -468,12 +473,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           KNEECTL_FUZZ_CHECK(kneectl_tick_sample(&ctrl, &sample, &cmd) == KNEECTL_ERROR_NOT_INITIALIZED);
           KNEECTL_FUZZ_CHECK(is_safe_command(cmd));
           if (latched != KNEECTL_FAULT_NONE) KNEECTL_FUZZ_CHECK(cmd.fault == latched);
-          KNEECTL_FUZZ_CHECK(init_now() == KNEECTL_OK);
-          std::uint32_t cause = 99;
-          KNEECTL_FUZZ_CHECK(kneectl_fault(&ctrl, &cause, nullptr) == KNEECTL_OK && cause == latched);
-          expected_tick = 0;
-          previous_torque = 0.0f;
-          source = SourceMirror{};
+          reinit_keeps_the_latch();
           continue;
         }
         case 5: {  // a NULL sample: the safe command, and a latched invalid_call

@@ -279,13 +279,19 @@ def render(runs, cvode_runs, bands):
     w("| figure | run | paper | band (spec §8) | kneectl (rk4) | result | cvode | result |")
     w("|---|---|---|---|---|---|---|---|")
     results = []
-    for b in bands:
-        if b["source"] != "spec8":
-            continue
-        value, note = metric(runs[b["scenario"]], b["id"])
-        cv_value, _ = metric(cvode_runs[b["scenario"]], b["id"])
-        v, cv = verdict(b, value), verdict(b, cv_value)
-        results += [v, cv]
+
+    def judged(source):
+        """The bands of one source, each with its rk4 and cvode figures and verdicts."""
+        for b in bands:
+            if b["source"] != source:
+                continue
+            value, note = metric(runs[b["scenario"]], b["id"])
+            cv_value, _ = metric(cvode_runs[b["scenario"]], b["id"])
+            v, cv = verdict(b, value), verdict(b, cv_value)
+            results.extend([v, cv])
+            yield b, value, note, v, cv_value, cv
+
+    for b, value, note, v, cv_value, cv in judged("spec8"):
         shown = value_text(b, value) + (f" ({note})" if note and b["id"] in ("max_error_from_5s_deg",
                                                                              "motor_to_fes_count") else "")
         w(f"| {b['figure'].replace('->', '→')} | {scen_label[b['scenario']]} | {paper_text(b)} | {band_text(b)} "
@@ -300,13 +306,7 @@ def render(runs, cvode_runs, bands):
     w("")
     w("| figure | run | bound | kneectl (rk4) | result | cvode | result |")
     w("|---|---|---|---|---|---|---|")
-    for b in bands:
-        if b["source"] != "project":
-            continue
-        value, _ = metric(runs[b["scenario"]], b["id"])
-        cv_value, _ = metric(cvode_runs[b["scenario"]], b["id"])
-        v, cv = verdict(b, value), verdict(b, cv_value)
-        results += [v, cv]
+    for b, value, _, v, cv_value, cv in judged("project"):
         w(f"| {b['figure'].replace('->', '→')} | {scen_label[b['scenario']]} | {band_text(b)} "
           f"| {value_text(b, value)} | {v} | {value_text(b, cv_value)} | {cv} |")
     w("")

@@ -12,13 +12,7 @@
 # Compiler flags of the main build (sanitizers) are deliberately not passed on:
 # only the compilers are, so the clang workflow builds clang consumers.
 cmake_minimum_required(VERSION 3.25)
-function(run)
-  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE out)
-  if(NOT rc EQUAL 0)
-    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}")
-  endif()
-  set(run_output "${out}" PARENT_SCOPE)
-endfunction()
+include(${CMAKE_CURRENT_LIST_DIR}/ctest_script_support.cmake)
 function(expect_ok program)
   run(${program})
   if(NOT run_output MATCHES "^ok")

@@ -582,28 +582,36 @@ TEST(StuckSensorFesOnly, WithoutAntiWindupTheIntegratorWindsUpAndFullCurrentPers
   EXPECT_LT(r.settle_after_recovery_s, 0.0);  // never back within 2°
 }
 
-TEST(StuckSensorFesOnly, ConditionalIntegrationRecoversInSeconds) {
+// The paper's FES loop with one anti-windup scheme through a 200 s run with
+// the stuck window, reported under the scheme's name.
+StuckSensorRun stuck_sensor_with(AntiWindup anti_windup, const char* name) {
   PidConfig<double> c = fes_config<double>();
-  c.anti_windup = AntiWindup::conditional_integration;
+  c.anti_windup = anti_windup;
   const StuckSensorRun r = stuck_sensor<double>(c, 200.0);
-  report("conditional_integration", r);
-  EXPECT_LT(r.integral_end_of_stuck_rad_s, 0.3);
+  report(name, r);
+  return r;
+}
+
+// Recovering in seconds: no full current once the sensor is back, within 2°
+// of the target in under 10 s, and at most half the current from then on.
+void expect_recovers_in_seconds(const StuckSensorRun& r) {
   EXPECT_EQ(r.full_current_after_recovery_s, 0.0);
   EXPECT_GE(r.settle_after_recovery_s, 0.0);
   EXPECT_LT(r.settle_after_recovery_s, 10.0);
   EXPECT_LT(r.max_u_after_settling, 0.5);
 }
 
+TEST(StuckSensorFesOnly, ConditionalIntegrationRecoversInSeconds) {
+  const StuckSensorRun r = stuck_sensor_with(AntiWindup::conditional_integration, "conditional_integration");
+  EXPECT_LT(r.integral_end_of_stuck_rad_s, 0.3);
+  expect_recovers_in_seconds(r);
+}
+
 TEST(StuckSensorFesOnly, BackCalculationRecoversInSeconds) {
-  PidConfig<double> c = fes_config<double>();
-  c.anti_windup = AntiWindup::back_calculation;  // T_t by the default rule: 1.19 s
-  const StuckSensorRun r = stuck_sensor<double>(c, 200.0);
-  report("back_calculation", r);
+  // T_t by the default rule: 1.19 s.
+  const StuckSensorRun r = stuck_sensor_with(AntiWindup::back_calculation, "back_calculation");
   EXPECT_LT(std::fabs(r.integral_end_of_stuck_rad_s), 0.5);
-  EXPECT_EQ(r.full_current_after_recovery_s, 0.0);
-  EXPECT_GE(r.settle_after_recovery_s, 0.0);
-  EXPECT_LT(r.settle_after_recovery_s, 10.0);
-  EXPECT_LT(r.max_u_after_settling, 0.5);
+  expect_recovers_in_seconds(r);
 }
 
 TEST(StuckSensorFesOnly, IntegralClampAloneBoundsTheWindUp) {
