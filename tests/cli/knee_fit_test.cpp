@@ -18,20 +18,19 @@
 #include "csv_writer.hpp"
 #include "fit.hpp"
 #include "kneectl/closed_loop.hpp"
-#include "process.hpp"
+#include "app_test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using kneectl::Override;
+using kneectl::test::count_lines;
+using kneectl::test::kSource;
+using kneectl::test::kWork;
 using kneectl::test::ProcessResult;
-using kneectl::test::run_process;
 
-const fs::path kSource = KNEECTL_SOURCE_DIR;
-const fs::path kWork = CLI_TEST_WORK_DIR;
 const std::string kIdentification = (kSource / "config" / "identification.yaml").string();
 const std::string kKneeFit = KNEE_FIT_PATH;
-constexpr double kKillAfterS = 300.0;  // a hang fails the test; not a timing check
 
 // The 11 keys.
 const std::vector<std::string> kElevenKeys = {
@@ -107,23 +106,10 @@ std::string write_trial(const std::string& name, std::vector<kneectl::CsvRow> ro
 }
 
 std::string write_text(const std::string& name, const std::string& text) {
-  fs::create_directories(kWork);
-  const std::string path = (kWork / name).string();
-  std::ofstream(path, std::ios::binary) << text;
-  return path;
+  return kneectl::test::write_work_file(name, text);
 }
 
-ProcessResult knee_fit(const std::vector<std::string>& args) {
-  std::vector<std::string> argv{kKneeFit};
-  argv.insert(argv.end(), args.begin(), args.end());
-  return run_process(argv, kKillAfterS);
-}
-
-std::size_t count_lines(const std::string& s) {
-  std::size_t n = 0;
-  for (const char c : s) n += c == '\n' ? 1 : 0;
-  return n;
-}
+ProcessResult knee_fit(const std::vector<std::string>& args) { return kneectl::test::run_app(kKneeFit, args); }
 
 // ---- the open-loop scheduler ----------------------------------------------------
 

@@ -13,19 +13,19 @@
 #include <string>
 #include <vector>
 
-#include "process.hpp"
+#include "app_test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using kneectl::test::kPaper;
+using kneectl::test::kSource;
+using kneectl::test::kWork;
 using kneectl::test::ProcessResult;
 using kneectl::test::run_process;
 
 const std::string kKneeSim = KNEE_SIM_PATH;
-const fs::path kSource = KNEECTL_SOURCE_DIR;
 const fs::path kData = CLI_TEST_DATA_DIR;
-const fs::path kWork = CLI_TEST_WORK_DIR;
-const std::string kPaper = (kSource / "config" / "paper.yaml").string();
 
 #if defined(__SANITIZE_ADDRESS__)
 constexpr bool kCanLimitMemory = false;  // ASan reserves terabytes of address space

@@ -13,20 +13,20 @@
 #include <string>
 #include <vector>
 
-#include "process.hpp"
+#include "app_test_support.hpp"
 #include "sweep.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using kneectl::test::kPaper;
+using kneectl::test::kSource;
+using kneectl::test::kWork;
 using kneectl::test::ProcessResult;
 using kneectl::test::run_process;
 
 const std::string kKneeSweep = KNEE_SWEEP_PATH;
 const std::string kKneeSim = KNEE_SIM_PATH;
-const fs::path kSource = KNEECTL_SOURCE_DIR;
-const fs::path kWork = CLI_TEST_WORK_DIR;
-const std::string kPaper = (kSource / "config" / "paper.yaml").string();
 constexpr double kKillAfterS = 300.0;  // a hang fails the test; not a timing check
 
 // Short runs keep the suite quick; the draws are the example.
@@ -41,17 +41,10 @@ constexpr const char* kCohort =
     "  controller.scheduler.fatigue_threshold: {grid: [0.9, 0.95]}\n";
 
 std::string write_file(const std::string& name, const std::string& text) {
-  fs::create_directories(kWork);
-  const fs::path p = kWork / name;
-  std::ofstream(p, std::ios::binary) << text;
-  return p.string();
+  return kneectl::test::write_work_file(name, text);
 }
 
-ProcessResult knee_sweep(const std::vector<std::string>& args) {
-  std::vector<std::string> argv{kKneeSweep};
-  argv.insert(argv.end(), args.begin(), args.end());
-  return run_process(argv, kKillAfterS);
-}
+ProcessResult knee_sweep(const std::vector<std::string>& args) { return kneectl::test::run_app(kKneeSweep, args); }
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> out;

@@ -15,41 +15,25 @@
 #include <vector>
 
 #include "config_loader.hpp"
-#include "process.hpp"
+#include "app_test_support.hpp"
 #include "tuning.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+using kneectl::test::count_lines;
+using kneectl::test::kPaper;
+using kneectl::test::kSource;
+using kneectl::test::kWork;
+using kneectl::test::parse_double;
 using kneectl::test::ProcessResult;
-using kneectl::test::run_process;
 
 const std::string kKneeTune = KNEE_TUNE_PATH;
 const std::string kKneeSim = KNEE_SIM_PATH;
-const fs::path kSource = KNEECTL_SOURCE_DIR;
-const fs::path kWork = CLI_TEST_WORK_DIR;
-const std::string kPaper = (kSource / "config" / "paper.yaml").string();
-constexpr double kKillAfterS = 300.0;  // a hang fails the test; not a timing check
 // Small caps keep the suite quick; the full search is docs/tuning.md's.
 const std::string kSmallCap = "25";
 
-ProcessResult knee_tune(const std::vector<std::string>& args) {
-  std::vector<std::string> argv{kKneeTune};
-  argv.insert(argv.end(), args.begin(), args.end());
-  return run_process(argv, kKillAfterS);
-}
-
-std::size_t count_lines(const std::string& s) {
-  std::size_t n = 0;
-  for (const char c : s) n += c == '\n' ? 1 : 0;
-  return n;
-}
-
-double parse_double(const std::string& text) {
-  double v = std::numeric_limits<double>::quiet_NaN();
-  std::from_chars(text.data(), text.data() + text.size(), v);
-  return v;
-}
+ProcessResult knee_tune(const std::vector<std::string>& args) { return kneectl::test::run_app(kKneeTune, args); }
 
 // The number after "# <label>: " in knee_tune's stdout.
 double comment_figure(const std::string& out, const std::string& label) {
@@ -129,13 +113,12 @@ void expect_knee_sim_reproduces(const std::string& loop, const std::string& sche
   fs::create_directories(kWork);
   const fs::path json_path = kWork / ("knee_tune_" + loop + "_summary.json");
   const std::string key = "controller." + pid + ".";
-  const ProcessResult s = run_process(
-      {kKneeSim, "--config", kPaper, "--set", "controller.scheduler.type=" + scheduler, "--set",
+  const ProcessResult s = kneectl::test::run_app(
+      kKneeSim, {"--config", kPaper, "--set", "controller.scheduler.type=" + scheduler, "--set",
        key + "kp=" + YAML::Load(t.out)["controller"][pid]["kp"].as<std::string>(), "--set",
        key + "ki=" + YAML::Load(t.out)["controller"][pid]["ki"].as<std::string>(), "--set",
        key + "kd=" + YAML::Load(t.out)["controller"][pid]["kd"].as<std::string>(), "--summary-json",
-       json_path.string()},
-      kKillAfterS);
+       json_path.string()});
   ASSERT_EQ(s.exit_code, 0) << s.err;
   const double sim_cost = json_figure(read_text(json_path), json_key);
   EXPECT_NEAR(sim_cost, after, 1e-12 * std::abs(after)) << t.out;
