@@ -14,20 +14,17 @@
 #include <string>
 #include <vector>
 
+#include "app_test_support.hpp"
 #include "config_loader.hpp"
 #include "csv_writer.hpp"
 #include "fit.hpp"
 #include "kneectl/closed_loop.hpp"
-#include "app_test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using kneectl::Override;
-using kneectl::test::count_lines;
-using kneectl::test::kSource;
-using kneectl::test::kWork;
-using kneectl::test::ProcessResult;
+using namespace kneectl::test;  // app_test_support.hpp and process.hpp
 
 const std::string kIdentification = (kSource / "config" / "identification.yaml").string();
 const std::string kKneeFit = KNEE_FIT_PATH;

@@ -18,11 +18,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-using kneectl::test::kPaper;
-using kneectl::test::kSource;
-using kneectl::test::kWork;
-using kneectl::test::ProcessResult;
-using kneectl::test::run_process;
+using namespace kneectl::test;  // app_test_support.hpp and process.hpp
 
 const std::string kKneeSim = KNEE_SIM_PATH;
 const fs::path kData = CLI_TEST_DATA_DIR;

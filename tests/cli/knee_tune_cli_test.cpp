@@ -14,19 +14,14 @@
 #include <string>
 #include <vector>
 
-#include "config_loader.hpp"
 #include "app_test_support.hpp"
+#include "config_loader.hpp"
 #include "tuning.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using kneectl::test::count_lines;
-using kneectl::test::kPaper;
-using kneectl::test::kSource;
-using kneectl::test::kWork;
-using kneectl::test::parse_double;
-using kneectl::test::ProcessResult;
+using namespace kneectl::test;  // app_test_support.hpp and process.hpp
 
 const std::string kKneeTune = KNEE_TUNE_PATH;
 const std::string kKneeSim = KNEE_SIM_PATH;

@@ -16,8 +16,7 @@
 namespace kneectl {
 namespace {
 
-using kneectl::test::deg;
-
+using namespace kneectl::test;  // scalar_test_support.hpp
 template <typename Scalar>
 class OpenLoopCore : public ::testing::Test {};
 TYPED_TEST_SUITE(OpenLoopCore, kneectl::test::Scalars);

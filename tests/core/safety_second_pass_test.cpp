@@ -18,9 +18,7 @@
 
 namespace {
 
-using kneectl::test::deg;
-using kneectl::test::counted;
-
+using namespace kneectl::test;  // scalar_test_support.hpp
 using kneectl::FaultCause;
 using kneectl::SchedulerType;
 using kneectl::SensorSample;

@@ -16,9 +16,7 @@
 
 namespace {
 
-using kneectl::test::deg;
-using kneectl::test::sample;
-
+using namespace kneectl::test;  // scalar_test_support.hpp
 using kneectl::FaultCause;
 using kneectl::Mode;
 using kneectl::SchedulerType;

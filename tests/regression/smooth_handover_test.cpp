@@ -61,16 +61,23 @@ void print(const char* label, const Figures& f) {
               static_cast<unsigned long long>(f.mode_changes));
 }
 
+// The issue-12 figures of a smooth hand-over against the paper's run: the
+// error after the ramp within max_error_after_ramp_deg, RMS within 0.5°, the
+// muscle kept fresh (μ >= 0.93 from 30 s), at least 90 % of the paper's
+// stimulation, and the same switches (the PDT rule still decides them).
+void expect_smooth(const Figures& f, const Figures& paper, double max_error_after_ramp_deg) {
+  EXPECT_LE(f.max_error_after_ramp_deg, max_error_after_ramp_deg);
+  EXPECT_LE(f.rms_error_deg, 0.5);
+  EXPECT_GE(f.fatigue_min_from_30s, 0.93);
+  EXPECT_GE(static_cast<double>(f.stimulated_ticks), 0.9 * static_cast<double>(paper.stimulated_ticks));
+  EXPECT_EQ(f.mode_changes, paper.mode_changes);
+}
+
 TEST(SmoothHandover, HoldsTheIssue12Figures) {
   const Figures paper = run("paper.yaml");
   const Figures smooth = run("smooth_handover.yaml");
   ASSERT_NEAR(paper.max_error_after_ramp_deg, 6.6, 0.05);  // the baseline these thresholds were set against
-  EXPECT_LE(smooth.max_error_after_ramp_deg, 1.0);
-  EXPECT_LE(smooth.rms_error_deg, 0.5);
-  EXPECT_GE(smooth.fatigue_min_from_30s, 0.93);
-  EXPECT_GE(static_cast<double>(smooth.stimulated_ticks), 0.9 * static_cast<double>(paper.stimulated_ticks));
-  // Reported, not held: the PDT rule still decides the switches.
-  EXPECT_EQ(smooth.mode_changes, paper.mode_changes);
+  expect_smooth(smooth, paper, 1.0);
   print("paper:", paper);
   print("smooth:", smooth);
 }
@@ -82,11 +89,7 @@ TEST(SmoothHandover, HoldsTheIssue12Figures) {
 TEST(SmoothHandover, TunedConfigHoldsTheStretchTarget) {
   const Figures paper = run("paper.yaml");
   const Figures tuned = run("smooth_tuned.yaml");
-  EXPECT_LE(tuned.max_error_after_ramp_deg, 0.5);
-  EXPECT_LE(tuned.rms_error_deg, 0.5);
-  EXPECT_GE(tuned.fatigue_min_from_30s, 0.93);
-  EXPECT_GE(static_cast<double>(tuned.stimulated_ticks), 0.9 * static_cast<double>(paper.stimulated_ticks));
-  EXPECT_EQ(tuned.mode_changes, paper.mode_changes);
+  expect_smooth(tuned, paper, 0.5);
   print("tuned:", tuned);
 }
 
