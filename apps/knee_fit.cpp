@@ -21,18 +21,12 @@
 #include "config_loader.hpp"
 #include "fit.hpp"
 
-#ifndef KNEECTL_VERSION
-#define KNEECTL_VERSION "unknown"
-#endif
-
 namespace {
 
-using kneectl::cli::kExitConfig;
-using kneectl::cli::kExitOk;
-using kneectl::cli::kExitRun;
-using kneectl::cli::kExitUsage;
+using namespace kneectl::cli;
+constexpr const char* kProgram = "knee_fit";
 
-void error_line(const std::string& message) { kneectl::cli::error_line("knee_fit", message); }
+void error_line(const std::string& message) { kneectl::cli::error_line(kProgram, message); }
 
 // Whole or not at all: written beside the target, then renamed.
 bool write_file(const std::string& path, const std::string& text, const char* option) {
@@ -83,14 +77,7 @@ int main(int argc, char** argv) {
   app.add_option("--validate", request.validate, "a held-out trial CSV: its RMS is reported; repeatable");
   app.add_option("--out", out_path, "write the fitted patient as YAML (extends: BASE)");
   app.add_option("--report-json", report_path, "also write the report as JSON");
-  app.set_version_flag("--version", std::string("knee_fit ") + KNEECTL_VERSION);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
-    error_line(std::string(e.what()) + " (see --help)");
-    return kExitUsage;
-  }
+  if (const std::optional<int> stop = parse(app, kProgram, argc, argv)) return *stop;
   for (std::string& k : keys) {
     while (!k.empty() && k.back() == ' ') k.pop_back();
     while (!k.empty() && k.front() == ' ') k.erase(k.begin());
@@ -101,18 +88,9 @@ int main(int argc, char** argv) {
     return kExitUsage;
 
   kneectl::FitReport report;
-  try {
-    report = kneectl::fit(request);
-  } catch (const kneectl::ConfigError& e) {
-    error_line(e.what());
-    return kExitConfig;
-  } catch (const kneectl::FitInputError& e) {
-    error_line(e.what());
-    return kExitConfig;
-  } catch (const std::exception& e) {
-    error_line(request.config_path + ": cannot load: " + e.what());
-    return kExitConfig;
-  }
+  if (const std::optional<int> stop = load_or_exit<kneectl::FitInputError>(
+          kProgram, request.config_path, [&] { report = kneectl::fit(request); }))
+    return *stop;
 
   const std::string text = kneectl::report_text(report);
   std::fputs(text.c_str(), stdout);

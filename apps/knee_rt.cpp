@@ -43,6 +43,7 @@
 #include <exception>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "cli_support.hpp"
@@ -50,22 +51,16 @@
 #include "device/serial_port.hpp"
 #include "config_loader.hpp"
 #include "csv_writer.hpp"
-#include "fault_injection.hpp"
 #include "kneectl/closed_loop.hpp"
+#include "run_scenario.hpp"
 #include "scenario_config.hpp"
-
-#ifndef KNEECTL_VERSION
-#define KNEECTL_VERSION "unknown"
-#endif
 
 namespace {
 
-using kneectl::cli::kExitConfig;
-using kneectl::cli::kExitOk;
-using kneectl::cli::kExitRun;
-using kneectl::cli::kExitUsage;
+using namespace kneectl::cli;
+constexpr const char* kProgram = "knee_rt";
 
-void error_line(const std::string& message) { kneectl::cli::error_line("knee_rt", message); }
+void error_line(const std::string& message) { kneectl::cli::error_line(kProgram, message); }
 
 constexpr int kFifoPriority = 80;
 constexpr std::size_t kHistogramBins = 1000;  // 1 µs bins, 0 … 999 µs, then overflow
@@ -258,14 +253,7 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", realtime, "ask for SCHED_FIFO and mlockall (reports when not permitted)");
   app.add_option("--stimulator", stimulator, "sim (default) or sciencemode4:DEVICE (RehaMove3 / P24, docs/stimulator.md)");
   app.add_option("--stim-log", stim_log_path, "write every stimulator command and reply as CSV to this file");
-  app.set_version_flag("--version", std::string("knee_rt ") + KNEECTL_VERSION);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
-    error_line(std::string(e.what()) + " (see --help)");
-    return kExitUsage;
-  }
+  if (const std::optional<int> stop = parse(app, kProgram, argc, argv)) return *stop;
   char* end = nullptr;
   const double duration_s = std::strtod(duration_text.c_str(), &end);
   if (duration_text.empty() || end == nullptr || *end != '\0' || !(duration_s > 0) || !std::isfinite(duration_s)) {
@@ -373,25 +361,14 @@ int main(int argc, char** argv) {
       csv.write_row(record);
     };
     pacer.start_ns = now_ns() + pacer.period_ns;
-    if (device && scenario.has_faults()) {
-      kneectl::FaultInjector faults(scenario.faults);
-      PacedPath<kneectl::FaultInjector> paced{faults, pacer};
-      DevicePath<PacedPath<kneectl::FaultInjector>> path{paced, *device, pacer};
-      result = loop.run(rk4, sink, path);
-    } else if (device) {
-      kneectl::PerfectPath<double> perfect;
-      PacedPath<kneectl::PerfectPath<double>> paced{perfect, pacer};
-      DevicePath<PacedPath<kneectl::PerfectPath<double>>> path{paced, *device, pacer};
-      result = loop.run(rk4, sink, path);
-    } else if (scenario.has_faults()) {
-      kneectl::FaultInjector faults(scenario.faults);
-      PacedPath<kneectl::FaultInjector> path{faults, pacer};
-      result = loop.run(rk4, sink, path);
-    } else {
-      kneectl::PerfectPath<double> perfect;
-      PacedPath<kneectl::PerfectPath<double>> path{perfect, pacer};
-      result = loop.run(rk4, sink, path);
-    }
+    // The scenario's fault path (run_scenario.hpp), each tick released by
+    // the pacer, and with a device its faults read before every tick.
+    result = kneectl::with_fault_path(scenario, [&](auto& inner) {
+      PacedPath<std::remove_reference_t<decltype(inner)>> paced{inner, pacer};
+      if (!device) return loop.run(rk4, sink, paced);
+      DevicePath<decltype(paced)> path{paced, *device, pacer};
+      return loop.run(rk4, sink, path);
+    });
     if (device) {
       device->stop(static_cast<double>(now_ns() - pacer.start_ns) * 1e-9);
       if (device->fault() != kneectl::StimulatorFault::none)
@@ -407,10 +384,9 @@ int main(int argc, char** argv) {
     }
   }
 
-  const char* status = "completed";
+  const char* status = kneectl::status_name(result.status);
   int exit_code = kExitOk;
   if (result.status != kneectl::RunStatus::completed) {
-    status = result.status == kneectl::RunStatus::non_finite_state ? "non_finite_state" : "integrator_failed";
     exit_code = kExitRun;
     error_line(config_path + ": simulation failed at tick " + std::to_string(result.failed_tick) + " (" + status + ")");
   }

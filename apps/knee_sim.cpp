@@ -31,43 +31,15 @@
 #include "kneectl/params_blob.h"
 #include "params_export.hpp"
 #include "run_metrics.hpp"
+#include "run_scenario.hpp"
 #include "scenario_config.hpp"
-
-#if defined(KNEECTL_HAVE_CVODE)
-#include "cvode_stepper.hpp"
-#endif
-
-#ifndef KNEECTL_VERSION
-#define KNEECTL_VERSION "unknown"
-#endif
 
 namespace {
 
-using kneectl::cli::kExitConfig;
-using kneectl::cli::kExitOk;
-using kneectl::cli::kExitRun;
-using kneectl::cli::kExitUsage;
-using kneectl::cli::shortest;
+using namespace kneectl::cli;
+constexpr const char* kProgram = "knee_sim";
 
-void error_line(const std::string& message) { kneectl::cli::error_line("knee_sim", message); }
-
-// One simulation with any stepper: CSV rows and metrics from the same values.
-// --decimate N: the CSV keeps ticks 0, N, 2N, ... and the last; the metrics see every tick.
-template <typename Stepper>
-kneectl::RunResult run_with(const kneectl::Scenario& scenario, Stepper& stepper, kneectl::CsvWriter& csv,
-                            kneectl::RunMetrics& metrics, std::uint64_t decimate) {
-  kneectl::ClosedLoop<double> loop(scenario.loop);
-  const std::uint64_t last = scenario.loop.duration_ticks;
-  const auto sink = [&csv, &metrics, decimate, last](const kneectl::TickRecord<double>& record) {
-    const kneectl::CsvRow row = kneectl::make_csv_row(record);
-    if (record.tick % decimate == 0 || record.tick == last) csv.write_row(row);
-    metrics.add(row, record.tick, (record.command.status & kneectl::status::mode_changed) != 0);
-  };
-  // Without a faults: block the sensor and actuators are perfect (the paper run).
-  if (!scenario.has_faults()) return loop.run(stepper, sink);
-  kneectl::FaultInjector faults(scenario.faults);
-  return loop.run(stepper, sink, faults);
-}
+void error_line(const std::string& message) { kneectl::cli::error_line(kProgram, message); }
 
 std::string describe_scenario(const kneectl::Scenario& s) {
   std::string out = "knee_sim: " + s.source + ": " + kneectl::to_string(s.integrator);
@@ -116,7 +88,6 @@ int export_params(const kneectl::Scenario& scenario, const std::string& config_p
   return kExitOk;
 }
 
-#if defined(KNEECTL_HAVE_CVODE)
 // CVODE's work over the whole run (accumulated across the per-tick re-inits).
 std::string cvode_stats_text(const kneectl::CvodeStats& st) {
   return "cvode: " + std::to_string(st.steps) + " steps, " + std::to_string(st.rhs_evals) + " RHS evaluations, " +
@@ -142,7 +113,6 @@ void append_cvode_stats_json(std::string& json, const kneectl::CvodeStats& st) {
                           member("reinits", st.reinits) + "}\n";
   json.replace(end, close - end, obj);
 }
-#endif
 
 }  // namespace
 
@@ -178,14 +148,7 @@ int main(int argc, char** argv) {
                  "write the controller's patient parameter block (params_blob.h) to this file and exit, no run");
   app.add_option("--decimate", decimate, "write every N-th tick's row (and the last); the summary still uses every tick")
       ->check(CLI::Range(std::uint64_t{1}, std::uint64_t{1'000'000'000}));
-  app.set_version_flag("--version", std::string("knee_sim ") + KNEECTL_VERSION);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);  // --help, --version
-    error_line(std::string(e.what()) + " (see --help)");
-    return kExitUsage;
-  }
+  if (const std::optional<int> stop = parse(app, kProgram, argc, argv)) return *stop;
 
   if (print_reference) {
     const std::string reference = kneectl::config_reference_markdown();
@@ -197,51 +160,32 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
 
-  std::vector<kneectl::Override> overrides;
-  for (const std::string& s : sets) {
-    const std::optional<kneectl::Override> o = kneectl::parse_override(s);
-    if (!o) {
-      error_line("--set \"" + s + "\": expected dotted.key=value, e.g. controller.fes_pid.kp=1.87");
-      return kExitUsage;
-    }
-    overrides.push_back(*o);
-  }
-  if (!integrator.empty()) overrides.push_back({"simulation.integrator", integrator});
+  std::optional<std::vector<kneectl::Override>> overrides = parse_sets(kProgram, sets);
+  if (!overrides) return kExitUsage;
+  if (!integrator.empty()) overrides->push_back({"simulation.integrator", integrator});
 
   kneectl::Scenario scenario;
-  try {
-    scenario = kneectl::load_scenario(config_path, overrides);
-  } catch (const kneectl::ConfigError& e) {
-    error_line(e.what());
-    return kExitConfig;
-  } catch (const std::exception& e) {
-    error_line(config_path + ": cannot load: " + e.what());
-    return kExitConfig;
-  }
+  if (const std::optional<int> stop = load_or_exit(kProgram, config_path, [&] {
+        scenario = kneectl::load_scenario(config_path, *overrides);
+      }))
+    return *stop;
 
   if (!export_params_path.empty()) {
     for (const std::string& w : scenario.warnings) error_line("warning: " + w);
     return export_params(scenario, config_path, export_params_path);
   }
 
-#if defined(KNEECTL_HAVE_CVODE)
-  std::optional<kneectl::CvodeStepper> cvode;
-  if (scenario.integrator == kneectl::Integrator::cvode) {
-    try {
-      const std::optional<long> max_steps =
-          scenario.cvode_max_steps ? std::optional<long>(static_cast<long>(*scenario.cvode_max_steps)) : std::nullopt;
-      cvode.emplace(scenario.cvode_rtol, scenario.cvode_atol, max_steps);
-    } catch (const std::exception& e) {
-      error_line(config_path + ": simulation.cvode: " + e.what());
-      return kExitConfig;
-    }
-  }
-#else
-  if (scenario.integrator == kneectl::Integrator::cvode) {
+  if (scenario.integrator == kneectl::Integrator::cvode && !kneectl::cvode_built()) {
     error_line(config_path + ": simulation.integrator: cvode integrator not built into this knee_sim; use rk4");
     return kExitUsage;
   }
-#endif
+  std::optional<kneectl::ScenarioRunner> runner;
+  try {
+    runner.emplace(scenario);
+  } catch (const std::exception& e) {
+    error_line(config_path + ": simulation.cvode: " + e.what());
+    return kExitConfig;
+  }
 
   std::FILE* summary_json = nullptr;
   if (!summary_json_path.empty()) {
@@ -257,21 +201,18 @@ int main(int argc, char** argv) {
 
   // From here on stdout receives the CSV.
   kneectl::RunMetrics metrics({settle_s.value_or(scenario.reference_settled_s()), 30.0});
-  kneectl::RunResult result;
-  std::string integrator_failure;
+  kneectl::RunOutcome outcome;
   {
     kneectl::CsvWriter csv(stdout);
     csv.write_header();
-    if (scenario.integrator == kneectl::Integrator::rk4) {
-      kneectl::Rk4Stepper<double> rk4{scenario.loop.substeps};
-      result = run_with(scenario, rk4, csv, metrics, decimate);
-    }
-#if defined(KNEECTL_HAVE_CVODE)
-    if (scenario.integrator == kneectl::Integrator::cvode) {
-      result = run_with(scenario, *cvode, csv, metrics, decimate);
-      if (result.status == kneectl::RunStatus::integrator_failed) integrator_failure = cvode->error_message();
-    }
-#endif
+    // CSV rows and metrics from the same values. --decimate N: the CSV keeps
+    // ticks 0, N, 2N, ... and the last; the metrics see every tick.
+    const std::uint64_t last = scenario.loop.duration_ticks;
+    outcome = runner->run([&csv, &metrics, decimate, last](const kneectl::TickRecord<double>& record) {
+      const kneectl::CsvRow row = kneectl::make_csv_row(record);
+      if (record.tick % decimate == 0 || record.tick == last) csv.write_row(row);
+      metrics.add(row, record.tick, (record.command.status & kneectl::status::mode_changed) != 0);
+    });
     if (!csv.flush()) {
       error_line("cannot write the CSV to stdout: " + std::string(std::strerror(errno)));
       if (summary_json != nullptr) std::fclose(summary_json);
@@ -281,16 +222,16 @@ int main(int argc, char** argv) {
 
   const kneectl::RunSummary summary = metrics.summary();
   const double rate = scenario.rate_hz;
-  const char* status = "completed";
+  const kneectl::RunResult& result = outcome.result;
+  const std::string& integrator_failure = outcome.integrator_failure;
+  const char* status = kneectl::status_name(result.status);
   int exit_code = kExitOk;
   if (result.status == kneectl::RunStatus::non_finite_state) {
-    status = "non_finite_state";
     exit_code = kExitRun;
     error_line(config_path + ": simulation failed: the plant state is not finite at tick " +
                std::to_string(result.failed_tick) + " (t = " +
                shortest(static_cast<double>(result.failed_tick) / rate) + " s)");
   } else if (result.status == kneectl::RunStatus::integrator_failed) {
-    status = "integrator_failed";
     exit_code = kExitRun;
     error_line(config_path + ": simulation failed: the " + kneectl::to_string(scenario.integrator) +
                " integrator could not reach tick " + std::to_string(result.failed_tick) +
@@ -298,16 +239,12 @@ int main(int argc, char** argv) {
   } else {
     std::fputs(describe_scenario(scenario).c_str(), stderr);
     std::fputs(kneectl::format_summary_text(summary).c_str(), stderr);
-#if defined(KNEECTL_HAVE_CVODE)
-    if (cvode) std::fputs(cvode_stats_text(cvode->stats()).c_str(), stderr);
-#endif
+    if (const std::optional<kneectl::CvodeStats> st = runner->cvode_stats()) std::fputs(cvode_stats_text(*st).c_str(), stderr);
   }
 
   if (summary_json != nullptr) {
     std::string json = kneectl::format_summary_json(summary, status);
-#if defined(KNEECTL_HAVE_CVODE)
-    if (cvode) append_cvode_stats_json(json, cvode->stats());
-#endif
+    if (const std::optional<kneectl::CvodeStats> st = runner->cvode_stats()) append_cvode_stats_json(json, *st);
     const bool written = std::fwrite(json.data(), 1, json.size(), summary_json) == json.size();
     if (std::fclose(summary_json) != 0 || !written) {
       error_line("--summary-json " + summary_json_path + ": write failed");

@@ -27,18 +27,12 @@
 #include "config_loader.hpp"
 #include "sweep.hpp"
 
-#ifndef KNEECTL_VERSION
-#define KNEECTL_VERSION "unknown"
-#endif
-
 namespace {
 
-using kneectl::cli::kExitConfig;
-using kneectl::cli::kExitOk;
-using kneectl::cli::kExitRun;
-using kneectl::cli::kExitUsage;
+using namespace kneectl::cli;
+constexpr const char* kProgram = "knee_sweep";
 
-void error_line(const std::string& message) { kneectl::cli::error_line("knee_sweep", message); }
+void error_line(const std::string& message) { kneectl::cli::error_line(kProgram, message); }
 
 // "i/N" with 0 <= i < N (Slurm's SLURM_ARRAY_TASK_ID/SLURM_ARRAY_TASK_COUNT for --array=0-(N-1)).
 std::optional<std::pair<std::uint64_t, std::uint64_t>> parse_shard(const std::string& text) {
@@ -77,14 +71,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_path, "write the CSV here instead of stdout");
   app.add_option("--set", sets, "override one base config value before the draws (repeatable)")->allow_extra_args(false);
   app.add_option("--runs-dir", runs_dir, "also write each scenario's per-tick CSV as DIR/scenario_<index>.csv");
-  app.set_version_flag("--version", std::string("knee_sweep ") + KNEECTL_VERSION);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
-    error_line(std::string(e.what()) + " (see --help)");
-    return kExitUsage;
-  }
+  if (const std::optional<int> stop = parse(app, kProgram, argc, argv)) return *stop;
   kneectl::SweepOptions options;
   options.jobs = jobs == 0 ? std::max(1u, std::thread::hardware_concurrency()) : jobs;
   options.runs_dir = runs_dir;
@@ -97,15 +84,9 @@ int main(int argc, char** argv) {
     options.shard_index = shard->first;
     options.shard_count = shard->second;
   }
-  std::vector<kneectl::Override> overrides;
-  for (const std::string& s : sets) {
-    const std::optional<kneectl::Override> o = kneectl::parse_override(s);
-    if (!o) {
-      error_line("--set \"" + s + "\": expected dotted.key=value, e.g. controller.fes_pid.kp=1.87");
-      return kExitUsage;
-    }
-    overrides.push_back(*o);
-  }
+  const std::optional<std::vector<kneectl::Override>> parsed_sets = parse_sets(kProgram, sets);
+  if (!parsed_sets) return kExitUsage;
+  const std::vector<kneectl::Override>& overrides = *parsed_sets;
   if (!runs_dir.empty() && !std::filesystem::is_directory(runs_dir)) {
     error_line("--runs-dir " + runs_dir + ": not a directory");
     return kExitUsage;
@@ -113,19 +94,11 @@ int main(int argc, char** argv) {
 
   kneectl::SweepSpec spec;
   kneectl::SweepBase base;
-  try {
-    spec = kneectl::load_sweep(sweep_path);
-    base = kneectl::load_sweep_base(config_path, overrides, spec);
-  } catch (const kneectl::SweepError& e) {
-    error_line(e.what());
-    return kExitConfig;
-  } catch (const kneectl::ConfigError& e) {
-    error_line(e.what());
-    return kExitConfig;
-  } catch (const std::exception& e) {
-    error_line(config_path + ": cannot load: " + e.what());
-    return kExitConfig;
-  }
+  if (const std::optional<int> stop = load_or_exit<kneectl::SweepError>(kProgram, config_path, [&] {
+        spec = kneectl::load_sweep(sweep_path);
+        base = kneectl::load_sweep_base(config_path, overrides, spec);
+      }))
+    return *stop;
 
   std::string tmp_path;
   std::FILE* out = stdout;

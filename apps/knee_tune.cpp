@@ -26,19 +26,12 @@
 #include "scenario_config.hpp"
 #include "tuning.hpp"
 
-#ifndef KNEECTL_VERSION
-#define KNEECTL_VERSION "unknown"
-#endif
-
 namespace {
 
-using kneectl::cli::kExitConfig;
-using kneectl::cli::kExitOk;
-using kneectl::cli::kExitRun;
-using kneectl::cli::kExitUsage;
-using kneectl::cli::shortest;
+using namespace kneectl::cli;
+constexpr const char* kProgram = "knee_tune";
 
-void error_line(const std::string& message) { kneectl::cli::error_line("knee_tune", message); }
+void error_line(const std::string& message) { kneectl::cli::error_line(kProgram, message); }
 
 std::optional<double> parse_number(std::string_view text) {
   double v = 0.0;
@@ -92,14 +85,7 @@ int main(int argc, char** argv) {
   app.add_flag("--as-configured", as_configured_run,
                "score the loop in the run as configured (its own scheduler, hand-overs included) instead of with "
                "the other actuator off (not the paper's method)");
-  app.set_version_flag("--version", std::string("knee_tune ") + KNEECTL_VERSION);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);  // --help, --version
-    error_line(std::string(e.what()) + " (see --help)");
-    return kExitUsage;
-  }
+  if (const std::optional<int> stop = parse(app, kProgram, argc, argv)) return *stop;
 
   kneectl::TuneOptions options{};
   options.max_evaluations = max_evaluations;
@@ -135,15 +121,9 @@ int main(int argc, char** argv) {
     options.window = *w;
   }
 
-  std::vector<kneectl::Override> overrides;
-  for (const std::string& s : sets) {
-    const std::optional<kneectl::Override> o = kneectl::parse_override(s);
-    if (!o) {
-      error_line("--set \"" + s + "\": expected dotted.key=value, e.g. controller.fes_pid.kp=1.87");
-      return kExitUsage;
-    }
-    overrides.push_back(*o);
-  }
+  const std::optional<std::vector<kneectl::Override>> parsed_sets = parse_sets(kProgram, sets);
+  if (!parsed_sets) return kExitUsage;
+  const std::vector<kneectl::Override>& overrides = *parsed_sets;
   // One loop at a time: the other actuator stays off (after the --set values, so it wins).
   std::vector<kneectl::Override> tuning_overrides = overrides;
   const std::string scheduler_set = std::string("controller.scheduler.type=") + kneectl::scheduler_for(options.loop);
@@ -151,16 +131,11 @@ int main(int argc, char** argv) {
 
   kneectl::Scenario scenario;
   kneectl::Scenario as_configured;  // the config's own scheduler, for the hybrid check
-  try {
-    scenario = kneectl::load_scenario(config_path, tuning_overrides);
-    as_configured = kneectl::load_scenario(config_path, overrides);
-  } catch (const kneectl::ConfigError& e) {
-    error_line(e.what());
-    return kExitConfig;
-  } catch (const std::exception& e) {
-    error_line(config_path + ": cannot load: " + e.what());
-    return kExitConfig;
-  }
+  if (const std::optional<int> stop = load_or_exit(kProgram, config_path, [&] {
+        scenario = kneectl::load_scenario(config_path, tuning_overrides);
+        as_configured = kneectl::load_scenario(config_path, overrides);
+      }))
+    return *stop;
   if (!window_text.empty() && !(options.window.start_s < scenario.duration_s)) {
     error_line("--window-s \"" + window_text + "\": starts at or after the end of the run (simulation.duration_s = " +
                shortest(scenario.duration_s) + ")");

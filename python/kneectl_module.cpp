@@ -11,18 +11,16 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "config_loader.hpp"
 #include "csv_writer.hpp"
 #include "kneectl/closed_loop.hpp"
 #include "run_metrics.hpp"
+#include "run_scenario.hpp"
 #include "scenario_config.hpp"
 #include "sweep.hpp"
-
-#if defined(KNEECTL_HAVE_CVODE)
-#include "cvode_stepper.hpp"
-#endif
 #if defined(KNEECTL_HAVE_FIT)
 #include "fit.hpp"
 #endif
@@ -47,25 +45,10 @@ std::vector<kneectl::Override> overrides_of(const py::dict& overrides) {
 
 py::dict summary_dict(const kneectl::RunSummary& s) {
   py::dict d;
-  d["rows"] = s.rows;
-  d["rms_error_deg"] = s.rms_error_deg;
-  d["max_abs_error_deg"] = s.max_abs_error_deg;
-  d["max_abs_error_t_s"] = s.max_abs_error_t_s;
-  d["ramp_end_s"] = s.ramp_end_s;
-  d["max_abs_error_after_ramp_deg"] = s.max_abs_error_after_ramp_deg;
-  d["fatigue_window_start_s"] = s.fatigue_window_start_s;
-  d["fatigue_min_in_window"] = s.fatigue_min_in_window;
-  d["fatigue_max_in_window"] = s.fatigue_max_in_window;
-  d["fatigue_end"] = s.fatigue_end;
-  d["t_end_s"] = s.t_end_s;
-  d["ise_rad2_s"] = s.ise_rad2_s;
-  d["ise_deg2_s"] = s.ise_deg2_s;
-  d["iae_rad_s"] = s.iae_rad_s;
-  d["itae_rad_s2"] = s.itae_rad_s2;
-  d["stimulation_charge_mC"] = s.stimulation_charge_mC;
-  d["motor_energy_J"] = s.motor_energy_J;
-  d["fes_duty_fraction"] = s.fes_duty_fraction;
-  d["max_abs_error_handover_deg"] = s.max_abs_error_handover_deg;
+  for (const kneectl::SummaryFigure& f : kneectl::summary_figures()) {
+    if (f.whole != nullptr) d[py::str(f.name.data(), f.name.size())] = s.*f.whole;
+    else d[py::str(f.name.data(), f.name.size())] = s.*f.value;
+  }
   py::list switches;
   for (const kneectl::ModeSwitch& w : s.switches)
     switches.append(py::make_tuple(w.tick, w.t_s, kneectl::direction_name(w)));
@@ -81,23 +64,6 @@ struct SimulationOutput {
   std::string integrator_failure;
   std::vector<std::string> warnings;
 };
-
-template <typename Stepper>
-kneectl::RunResult run_rows(const kneectl::Scenario& s, Stepper& stepper, SimulationOutput& out,
-                            kneectl::RunMetrics& metrics, std::uint64_t decimate) {
-  kneectl::ClosedLoop<double> loop(s.loop);
-  const std::uint64_t last = s.loop.duration_ticks;
-  const auto sink = [&](const kneectl::TickRecord<double>& record) {
-    const kneectl::CsvRow row = kneectl::make_csv_row(record);
-    metrics.add(row, record.tick, (record.command.status & kneectl::status::mode_changed) != 0);
-    if (record.tick % decimate != 0 && record.tick != last) return;
-    out.rows.push_back(row);
-    out.theta_rad.push_back(record.state[kneectl::state_index::theta]);
-  };
-  if (!s.has_faults()) return loop.run(stepper, sink);
-  kneectl::FaultInjector faults(s.faults);
-  return loop.run(stepper, sink, faults);
-}
 
 template <typename T, typename F>
 py::array_t<T> column(const std::vector<kneectl::CsvRow>& rows, F field) {
@@ -121,50 +87,31 @@ py::dict simulate(const std::string& config_path, const py::dict& overrides_dict
     out.warnings = s.warnings;
     kneectl::RunMetrics metrics({s.reference_settled_s(), 30.0});
     out.rows.reserve(static_cast<std::size_t>(s.loop.duration_ticks / decimate + 2));
-    if (s.integrator == kneectl::Integrator::rk4) {
-      kneectl::Rk4Stepper<double> rk4{s.loop.substeps};
-      out.result = run_rows(s, rk4, out, metrics, decimate);
-    } else {
-#if defined(KNEECTL_HAVE_CVODE)
-      const std::optional<long> max_steps =
-          s.cvode_max_steps ? std::optional<long>(static_cast<long>(*s.cvode_max_steps)) : std::nullopt;
-      kneectl::CvodeStepper cvode(s.cvode_rtol, s.cvode_atol, max_steps);
-      out.result = run_rows(s, cvode, out, metrics, decimate);
-      if (out.result.status == kneectl::RunStatus::integrator_failed) out.integrator_failure = cvode.error_message();
-#else
+    if (s.integrator == kneectl::Integrator::cvode && !kneectl::cvode_built())
       throw std::runtime_error("the cvode integrator is not built into this module");
-#endif
-    }
+    const std::uint64_t last = s.loop.duration_ticks;
+    const kneectl::RunOutcome outcome = kneectl::run_scenario(s, [&](const kneectl::TickRecord<double>& record) {
+      const kneectl::CsvRow row = kneectl::make_csv_row(record);
+      metrics.add(row, record.tick, (record.command.status & kneectl::status::mode_changed) != 0);
+      if (record.tick % decimate != 0 && record.tick != last) return;
+      out.rows.push_back(row);
+      out.theta_rad.push_back(record.state[kneectl::state_index::theta]);
+    });
+    out.result = outcome.result;
+    out.integrator_failure = outcome.integrator_failure;
     out.summary = metrics.summary();
   }
-  using R = kneectl::CsvRow;
   py::dict d;
-  d["t_s"] = column<double>(out.rows, [](const R& r) { return r.t_s; });
-  d["ref_deg"] = column<double>(out.rows, [](const R& r) { return r.ref_deg; });
-  d["theta_deg"] = column<double>(out.rows, [](const R& r) { return r.theta_deg; });
-  d["error_deg"] = column<double>(out.rows, [](const R& r) { return r.error_deg; });
-  d["omega_deg_s"] = column<double>(out.rows, [](const R& r) { return r.omega_deg_s; });
-  d["activation"] = column<double>(out.rows, [](const R& r) { return r.activation; });
-  d["fatigue"] = column<double>(out.rows, [](const R& r) { return r.fatigue; });
-  d["fatigue_estimate"] = column<double>(out.rows, [](const R& r) { return r.fatigue_estimate; });
-  d["u_fes"] = column<double>(out.rows, [](const R& r) { return r.u_fes; });
-  d["current_mA"] = column<double>(out.rows, [](const R& r) { return r.current_mA; });
-  d["tau_motor_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_motor_Nm; });
-  d["tau_fes_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_fes_Nm; });
-  d["tau_passive_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_passive_Nm; });
-  d["tau_gravity_Nm"] = column<double>(out.rows, [](const R& r) { return r.tau_gravity_Nm; });
-  d["mode"] = column<std::int64_t>(out.rows, [](const R& r) { return r.mode; });
-  d["stage"] = column<std::int64_t>(out.rows, [](const R& r) { return r.stage; });
-  d["status"] = column<std::int64_t>(out.rows, [](const R& r) { return r.status; });
-  d["fault"] = column<std::int64_t>(out.rows, [](const R& r) { return r.fault; });
-  d["fatigue_std"] = column<double>(out.rows, [](const R& r) { return r.fatigue_std; });
+  // Every CSV column (csv_writer.hpp's list): float64, whole numbers int64.
+#define KNEECTL_PY_COLUMN(name, type, value)                                                              \
+  d[#name] = column<std::conditional_t<std::is_floating_point_v<type>, double, std::int64_t>>( \
+      out.rows, [](const kneectl::CsvRow& r) { return r.name; });
+  KNEECTL_CSV_COLUMNS(KNEECTL_PY_COLUMN)
+#undef KNEECTL_PY_COLUMN
   py::array_t<double> theta(static_cast<py::ssize_t>(out.theta_rad.size()), out.theta_rad.data());
   d["theta_rad"] = theta;  // not a CSV column: the exact state, for feeding a Controller
   py::dict summary = summary_dict(out.summary);
-  const char* status = "completed";
-  if (out.result.status == kneectl::RunStatus::non_finite_state) status = "non_finite_state";
-  if (out.result.status == kneectl::RunStatus::integrator_failed) status = "integrator_failed";
-  summary["status"] = status;
+  summary["status"] = kneectl::status_name(out.result.status);
   summary["failed_tick"] = out.result.failed_tick;
   if (!out.integrator_failure.empty()) summary["integrator_failure"] = out.integrator_failure;
   summary["warnings"] = out.warnings;

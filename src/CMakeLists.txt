@@ -104,6 +104,11 @@ add_library(kneectl_sim STATIC
 add_library(kneectl::sim ALIAS kneectl_sim)
 target_include_directories(kneectl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kneectl_sim PUBLIC kneectl::core PRIVATE yaml-cpp kneectl_warnings)
+# The run pipeline (run_scenario.cpp) picks RK4 or CVODE, so the sim library
+# carries the CVODE stepper; text_format.cpp: number text and file reading.
+target_sources(kneectl_sim PRIVATE run_scenario.cpp text_format.cpp)
+target_link_libraries(kneectl_sim PUBLIC kneectl_cvode)
+target_compile_definitions(kneectl_sim PRIVATE KNEECTL_HAVE_CVODE=1)
 
 # kneectl_sweep: sweep files, seeded draws and the in-process runner behind
 # knee_sweep and the Python module (docs/sweep.md).

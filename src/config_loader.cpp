@@ -21,6 +21,8 @@
 #include <system_error>
 #include <utility>
 
+#include "text_format.hpp"
+
 namespace kneectl {
 
 namespace schema {
@@ -260,15 +262,6 @@ constexpr double kWholeTickTolerance = 1e-9;
 // Longest value or key shown back in a message.
 constexpr std::size_t kMaxShown = 60;
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-
-// Shortest round-trip text; whole numbers without an exponent (1000000, not 1e+06).
-std::string number_text(double v) {
-  std::array<char, 64> buf{};
-  const bool whole = std::isfinite(v) && v == std::floor(v) && std::abs(v) < 1e15;
-  const std::to_chars_result r = whole ? std::to_chars(buf.data(), buf.data() + buf.size(), v, std::chars_format::fixed)
-                                       : std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
-}
 
 // Printable, bounded rendering of text taken from the input.
 std::string shown(std::string_view text, std::size_t max_shown = kMaxShown) {
@@ -1252,28 +1245,9 @@ Scenario Loader::build() {
 }
 
 std::string read_file(const std::string& path, const LoaderLimits& limits) {
-  namespace fs = std::filesystem;
-  const auto fail = [&path](const std::string& problem) -> void { throw ConfigError(path, "", 0, problem); };
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st))
-    fail("cannot open: " + (ec ? ec.message() : std::string("no such file")));
-  if (fs::is_directory(st)) fail("is a directory; expected a YAML file");
-  if (!fs::is_regular_file(st)) fail("is not a regular file; expected a YAML file");
-  const std::uintmax_t size = fs::file_size(path, ec);
-  const std::string too_big = "is larger than the " + std::to_string(limits.max_file_bytes) +
-                              "-byte limit for a config file";
-  if (ec) fail("cannot read its size: " + ec.message());
-  if (size > limits.max_file_bytes) fail(too_big + " (" + std::to_string(size) + " bytes)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail("cannot open for reading");
-  // Read at most one byte past the limit, in case the file grew since stat().
-  std::string text(limits.max_file_bytes + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (in.bad()) fail("cannot read");
-  text.resize(static_cast<std::size_t>(in.gcount()));
-  if (text.size() > limits.max_file_bytes) fail(too_big);
-  return text;
+  TextFile file = read_text_file(path, limits.max_file_bytes, "YAML file", "config file");
+  if (!file.problem.empty()) throw ConfigError(path, "", 0, file.problem);
+  return std::move(file.text);
 }
 
 // The document of `loader`'s file, then the files its `extends:` chain names,

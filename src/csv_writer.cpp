@@ -12,32 +12,18 @@ namespace {
 // 59.99999999999999 (one ulp), since the CSV writes shortest round-trip digits.
 constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 // Longest field: a double in shortest form is at most 24 characters
-// ("-2.2250738585072014e-308"); 19 fields plus commas and newline fit easily.
-constexpr std::size_t kMaxRowBytes = 19 * 32;
+// ("-2.2250738585072014e-308"), a whole number at most 20; every field
+// with its comma fits easily.
+constexpr std::size_t kMaxRowBytes = kCsvColumnCount * 32;
 }  // namespace
 
 CsvRow make_csv_row(const TickRecord<double>& record) noexcept {
+  const TickRecord<double>& r = record;
   const Command<double>& c = record.command;
   CsvRow row{};
-  row.t_s = record.t_s;
-  row.ref_deg = c.reference_rad / kRadPerDeg;
-  row.theta_deg = record.state[state_index::theta] / kRadPerDeg;
-  row.error_deg = row.ref_deg - row.theta_deg;
-  row.omega_deg_s = record.state[state_index::omega] / kRadPerDeg;
-  row.activation = record.state[state_index::activation];
-  row.fatigue = fatigue_of(record.state);
-  row.fatigue_estimate = c.fatigue_estimate;
-  row.u_fes = c.u_fes;
-  row.current_mA = c.current_mA;
-  row.tau_motor_Nm = c.motor_torque_Nm;
-  row.tau_fes_Nm = record.torques.fes_Nm;
-  row.tau_passive_Nm = record.torques.passive_Nm;
-  row.tau_gravity_Nm = record.torques.gravity_Nm;
-  row.mode = static_cast<int>(c.mode);
-  row.stage = c.stage;
-  row.status = c.status;
-  row.fault = static_cast<int>(c.fault);
-  row.fatigue_std = c.fatigue_std;
+#define KNEECTL_CSV_FILL(name, type, value) row.name = value;
+  KNEECTL_CSV_COLUMNS(KNEECTL_CSV_FILL)
+#undef KNEECTL_CSV_FILL
   return row;
 }
 
@@ -79,24 +65,13 @@ void CsvWriter::write_header() {
 
 void CsvWriter::write_row(const CsvRow& row) noexcept {
   if (buffer_.size() - used_ < kMaxRowBytes) drain();
-  const double fields[] = {row.t_s,        row.ref_deg,          row.theta_deg,      row.error_deg,
-                           row.omega_deg_s, row.activation,      row.fatigue,        row.fatigue_estimate,
-                           row.u_fes,      row.current_mA,       row.tau_motor_Nm,   row.tau_fes_Nm,
-                           row.tau_passive_Nm, row.tau_gravity_Nm};
-  for (const double f : fields) {
-    put(f);
-    put(',');
-  }
-  put(static_cast<std::uint64_t>(row.mode));
+  // Every cell and its comma; the last comma becomes the newline.
+#define KNEECTL_CSV_PUT(name, type, value) \
+  put_cell(row.name);                      \
   put(',');
-  put(row.stage);
-  put(',');
-  put(static_cast<std::uint64_t>(row.status));
-  put(',');
-  put(static_cast<std::uint64_t>(row.fault));
-  put(',');
-  put(row.fatigue_std);
-  put('\n');
+  KNEECTL_CSV_COLUMNS(KNEECTL_CSV_PUT)
+#undef KNEECTL_CSV_PUT
+  buffer_[used_ - 1] = '\n';
 }
 
 }  // namespace kneectl

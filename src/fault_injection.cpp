@@ -4,22 +4,9 @@
 #include <limits>
 #include <numbers>
 
-namespace kneectl {
+#include "seeded_rng.hpp"
 
-namespace {
-// splitmix64: a small generator whose stream is the same on every compiler
-// and standard library (std::normal_distribution is not).
-std::uint64_t next_u64(std::uint64_t& state) noexcept {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-// Uniform in (0, 1]: 53 random bits, never 0 (log(0) below).
-double uniform_open0(std::uint64_t& state) noexcept {
-  return (static_cast<double>(next_u64(state) >> 11) + 1.0) * 0x1.0p-53;
-}
-}  // namespace
+namespace kneectl {
 
 FaultInjector::FaultInjector(const FaultConfig& config)
     : c_(config), rng_state_(config.seed), u_delay_line_(config.fes_delay_ticks, 0.0) {}
@@ -30,8 +17,8 @@ double FaultInjector::gaussian() noexcept {
     spare_normal_.reset();
     return z;
   }
-  const double r = std::sqrt(-2.0 * std::log(uniform_open0(rng_state_)));
-  const double phi = 2.0 * std::numbers::pi * uniform_open0(rng_state_);
+  const double r = std::sqrt(-2.0 * std::log(rng::uniform_open0(rng_state_)));
+  const double phi = 2.0 * std::numbers::pi * rng::uniform_open0(rng_state_);
   spare_normal_ = r * std::sin(phi);
   return r * std::cos(phi);
 }

@@ -2,6 +2,9 @@
 
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
+
+#include "text_format.hpp"
 
 namespace kneectl {
 
@@ -87,12 +90,62 @@ RunSummary RunMetrics::summary() const {
 
 namespace {
 
-std::string number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
+using S = RunSummary;
+constexpr bool in_sweep = true;
+constexpr SummaryFigure figure(std::string_view name, double S::*value, bool sweep = false) {
+  return {name, value, nullptr, sweep};
 }
+// clang-format off
+constexpr std::array kFigures{
+    SummaryFigure{"rows", nullptr, &S::rows, true},
+    figure("t_end_s", &S::t_end_s),
+    figure("rms_error_deg", &S::rms_error_deg, in_sweep),
+    figure("max_abs_error_deg", &S::max_abs_error_deg, in_sweep),
+    figure("max_abs_error_t_s", &S::max_abs_error_t_s),
+    figure("ramp_end_s", &S::ramp_end_s),
+    figure("max_abs_error_after_ramp_deg", &S::max_abs_error_after_ramp_deg, in_sweep),
+    figure("max_abs_error_after_ramp_t_s", &S::max_abs_error_after_ramp_t_s),
+    figure("fatigue_window_start_s", &S::fatigue_window_start_s),
+    figure("fatigue_min_in_window", &S::fatigue_min_in_window, in_sweep),
+    figure("fatigue_max_in_window", &S::fatigue_max_in_window, in_sweep),
+    figure("fatigue_end", &S::fatigue_end, in_sweep),
+    figure("error_window_start_s", &S::error_window_start_s),
+    figure("error_window_end_s", &S::error_window_end_s),  // infinite (null): to the end
+    figure("ise_rad2_s", &S::ise_rad2_s, in_sweep),
+    figure("ise_deg2_s", &S::ise_deg2_s),
+    figure("iae_rad_s", &S::iae_rad_s, in_sweep),
+    figure("itae_rad_s2", &S::itae_rad_s2, in_sweep),
+    figure("stimulation_charge_mC", &S::stimulation_charge_mC, in_sweep),
+    figure("motor_energy_J", &S::motor_energy_J, in_sweep),
+    figure("fes_duty_fraction", &S::fes_duty_fraction, in_sweep),
+    figure("handover_window_s", &S::handover_window_s),
+    figure("max_abs_error_handover_deg", &S::max_abs_error_handover_deg, in_sweep),
+    figure("max_abs_error_handover_t_s", &S::max_abs_error_handover_t_s),
+};
+// clang-format on
+
+// The text summary's layout: "{name}" is a figure in shortest form,
+// "{name:D}" with D fixed decimals ("n/a" for NaN). A line with a tab is a
+// "label<TAB>value" row: indented, the label padded so the values line up.
+// The mode switches follow, one line each.
+constexpr std::string_view kSummaryTextLayout =
+    "knee_sim summary: {rows} rows, t = 0 .. {t_end_s} s\n"
+    "RMS error\t{rms_error_deg:4} deg\n"
+    "max |error|\t{max_abs_error_deg:4} deg at t = {max_abs_error_t_s:2} s\n"
+    "max |error| for t >= {ramp_end_s:2} s\t{max_abs_error_after_ramp_deg:4} deg at t = "
+    "{max_abs_error_after_ramp_t_s:2} s\n"
+    "fatigue for t >= {fatigue_window_start_s:0} s\tmin {fatigue_min_in_window:4}, max {fatigue_max_in_window:4}\n"
+    "fatigue at the end\t{fatigue_end:4}\n"
+    "ISE\t{ise_rad2_s:6} rad^2 s ({ise_deg2_s:3} deg^2 s)\n"
+    "IAE\t{iae_rad_s:6} rad s\n"
+    "stimulation charge\t{stimulation_charge_mC:3} mC\n"
+    "motor energy\t{motor_energy_J:4} J\n"
+    "FES duty\t{fes_duty_fraction:4} of the ticks\n"
+    "max |error| at hand-overs\t{max_abs_error_handover_deg:4} deg at t = {max_abs_error_handover_t_s:2} s "
+    "({handover_window_s:2} s after each switch)\n";
+
+// JSON numbers: shortest round-trip text, null for NaN and infinities.
+std::string number(double v) { return std::isfinite(v) ? shortest_text(v) : "null"; }
 
 // Fixed decimals for the text summary.
 std::string fixed(double v, int decimals) {
@@ -102,34 +155,65 @@ std::string fixed(double v, int decimals) {
   return std::string(buf, r.ptr);
 }
 
+const SummaryFigure& figure_named(std::string_view name) {
+  for (const SummaryFigure& f : kFigures)
+    if (f.name == name) return f;
+  throw std::logic_error("run_metrics: no summary figure \"" + std::string(name) + "\"");
+}
+
+// One layout line with its placeholders filled in.
+std::string fill(std::string_view text, const RunSummary& s) {
+  std::string out;
+  while (!text.empty()) {
+    const std::size_t open = text.find('{');
+    out += text.substr(0, open);
+    if (open == std::string_view::npos) break;
+    const std::size_t close = text.find('}', open);
+    const std::string_view field = text.substr(open + 1, close - open - 1);
+    const std::size_t colon = field.find(':');
+    const SummaryFigure& f = figure_named(field.substr(0, colon));
+    out += colon == std::string_view::npos
+               ? figure_text(f, s, "null")
+               : fixed(figure_value(f, s), std::stoi(std::string(field.substr(colon + 1))));
+    text.remove_prefix(close + 1);
+  }
+  return out;
+}
+
 }  // namespace
 
+std::span<const SummaryFigure> summary_figures() noexcept { return kFigures; }
+
+double figure_value(const SummaryFigure& f, const RunSummary& s) noexcept {
+  return f.whole != nullptr ? static_cast<double>(s.*f.whole) : s.*f.value;
+}
+
+std::string figure_text(const SummaryFigure& f, const RunSummary& s, std::string_view non_finite) {
+  if (f.whole != nullptr) return std::to_string(s.*f.whole);
+  const double v = s.*f.value;
+  return std::isfinite(v) ? number(v) : std::string(non_finite);
+}
+
 std::string format_summary_text(const RunSummary& s) {
-  // Labels padded to one column so the figures line up.
-  const auto line = [](std::string label, const std::string& value) {
-    constexpr std::size_t width = 30;
-    if (label.size() < width) label.resize(width, ' ');
-    return "  " + label + value + "\n";
-  };
+  constexpr std::size_t width = 30;  // labels padded to one column so the figures line up
   std::string out;
-  out += "knee_sim summary: " + std::to_string(s.rows) + " rows, t = 0 .. " + number(s.t_end_s) + " s\n";
-  out += line("RMS error", fixed(s.rms_error_deg, 4) + " deg");
-  out += line("max |error|", fixed(s.max_abs_error_deg, 4) + " deg at t = " + fixed(s.max_abs_error_t_s, 2) + " s");
-  out += line("max |error| for t >= " + fixed(s.ramp_end_s, 2) + " s",
-              fixed(s.max_abs_error_after_ramp_deg, 4) + " deg at t = " + fixed(s.max_abs_error_after_ramp_t_s, 2) +
-                  " s");
-  out += line("fatigue for t >= " + fixed(s.fatigue_window_start_s, 0) + " s",
-              "min " + fixed(s.fatigue_min_in_window, 4) + ", max " + fixed(s.fatigue_max_in_window, 4));
-  out += line("fatigue at the end", fixed(s.fatigue_end, 4));
-  out += line("ISE", fixed(s.ise_rad2_s, 6) + " rad^2 s (" + fixed(s.ise_deg2_s, 3) + " deg^2 s)");
-  out += line("IAE", fixed(s.iae_rad_s, 6) + " rad s");
-  out += line("stimulation charge", fixed(s.stimulation_charge_mC, 3) + " mC");
-  out += line("motor energy", fixed(s.motor_energy_J, 4) + " J");
-  out += line("FES duty", fixed(s.fes_duty_fraction, 4) + " of the ticks");
-  out += line("max |error| at hand-overs",
-              fixed(s.max_abs_error_handover_deg, 4) + " deg at t = " + fixed(s.max_abs_error_handover_t_s, 2) +
-                  " s (" + fixed(s.handover_window_s, 2) + " s after each switch)");
-  out += line("mode switches", std::to_string(s.switches.size()));
+  std::string_view layout = kSummaryTextLayout;
+  while (!layout.empty()) {
+    const std::size_t end = layout.find('\n');
+    const std::string_view line = layout.substr(0, end);
+    layout.remove_prefix(end + 1);
+    const std::size_t tab = line.find('\t');
+    if (tab == std::string_view::npos) {
+      out += fill(line, s) + "\n";
+      continue;
+    }
+    std::string label = fill(line.substr(0, tab), s);
+    if (label.size() < width) label.resize(width, ' ');
+    out += "  " + label + fill(line.substr(tab + 1), s) + "\n";
+  }
+  std::string count = "mode switches";
+  count.resize(width, ' ');
+  out += "  " + count + std::to_string(s.switches.size()) + "\n";
   for (const ModeSwitch& m : s.switches)
     out += "    tick " + std::to_string(m.tick) + "  t = " + fixed(m.t_s, 2) + " s  " + direction_name(m) + "\n";
   return out;
@@ -138,30 +222,8 @@ std::string format_summary_text(const RunSummary& s) {
 std::string format_summary_json(const RunSummary& s, std::string_view status) {
   std::string out = "{\n";
   out += "  \"status\": \"" + std::string(status) + "\",\n";
-  out += "  \"rows\": " + std::to_string(s.rows) + ",\n";
-  out += "  \"t_end_s\": " + number(s.t_end_s) + ",\n";
-  out += "  \"rms_error_deg\": " + number(s.rms_error_deg) + ",\n";
-  out += "  \"max_abs_error_deg\": " + number(s.max_abs_error_deg) + ",\n";
-  out += "  \"max_abs_error_t_s\": " + number(s.max_abs_error_t_s) + ",\n";
-  out += "  \"ramp_end_s\": " + number(s.ramp_end_s) + ",\n";
-  out += "  \"max_abs_error_after_ramp_deg\": " + number(s.max_abs_error_after_ramp_deg) + ",\n";
-  out += "  \"max_abs_error_after_ramp_t_s\": " + number(s.max_abs_error_after_ramp_t_s) + ",\n";
-  out += "  \"fatigue_window_start_s\": " + number(s.fatigue_window_start_s) + ",\n";
-  out += "  \"fatigue_min_in_window\": " + number(s.fatigue_min_in_window) + ",\n";
-  out += "  \"fatigue_max_in_window\": " + number(s.fatigue_max_in_window) + ",\n";
-  out += "  \"fatigue_end\": " + number(s.fatigue_end) + ",\n";
-  out += "  \"error_window_start_s\": " + number(s.error_window_start_s) + ",\n";
-  out += "  \"error_window_end_s\": " + number(s.error_window_end_s) + ",\n";  // null: to the end
-  out += "  \"ise_rad2_s\": " + number(s.ise_rad2_s) + ",\n";
-  out += "  \"ise_deg2_s\": " + number(s.ise_deg2_s) + ",\n";
-  out += "  \"iae_rad_s\": " + number(s.iae_rad_s) + ",\n";
-  out += "  \"itae_rad_s2\": " + number(s.itae_rad_s2) + ",\n";
-  out += "  \"stimulation_charge_mC\": " + number(s.stimulation_charge_mC) + ",\n";
-  out += "  \"motor_energy_J\": " + number(s.motor_energy_J) + ",\n";
-  out += "  \"fes_duty_fraction\": " + number(s.fes_duty_fraction) + ",\n";
-  out += "  \"handover_window_s\": " + number(s.handover_window_s) + ",\n";
-  out += "  \"max_abs_error_handover_deg\": " + number(s.max_abs_error_handover_deg) + ",\n";
-  out += "  \"max_abs_error_handover_t_s\": " + number(s.max_abs_error_handover_t_s) + ",\n";
+  for (const SummaryFigure& f : kFigures)
+    out += "  \"" + std::string(f.name) + "\": " + figure_text(f, s, "null") + ",\n";
   out += "  \"mode_switches\": [";
   for (std::size_t i = 0; i < s.switches.size(); ++i) {
     const ModeSwitch& m = s.switches[i];

@@ -3,8 +3,10 @@
 // CSV agrees with it. add() allocates only when the mode switches.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -93,6 +95,25 @@ class RunMetrics {
     double motor_power_W = 0.0;
   } held_{};
 };
+
+// The summary's scalar figures, in the order --summary-json writes them. This
+// table is the one list of them: the JSON, the Python summary dict, knee_sweep's
+// row (the figures marked `sweep`, in this order) and the text summary (which
+// names the figures it lays out, kSummaryTextLayout in run_metrics.cpp) all
+// read it. A figure is a double, or a whole number (`whole`, e.g. rows).
+struct SummaryFigure {
+  std::string_view name;  // JSON key, Python key and sweep column
+  double RunSummary::*value = nullptr;
+  std::uint64_t RunSummary::*whole = nullptr;
+  bool sweep = false;  // a column of knee_sweep's summary row
+};
+[[nodiscard]] std::span<const SummaryFigure> summary_figures() noexcept;
+// The figure's value as a double (a whole number converted).
+[[nodiscard]] double figure_value(const SummaryFigure& figure, const RunSummary& summary) noexcept;
+// Shortest round-trip text (std::to_chars), a whole number as its digits;
+// `non_finite` for NaN and infinities.
+[[nodiscard]] std::string figure_text(const SummaryFigure& figure, const RunSummary& summary,
+                                      std::string_view non_finite);
 
 // Human-readable, several lines, each ending in '\n'.
 [[nodiscard]] std::string format_summary_text(const RunSummary& summary);

@@ -10,8 +10,6 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <mutex>
 #include <numbers>
@@ -21,11 +19,10 @@
 
 #include "csv_writer.hpp"
 #include "run_metrics.hpp"
+#include "run_scenario.hpp"
 #include "scenario_config.hpp"
-
-#if defined(KNEECTL_HAVE_CVODE)
-#include "cvode_stepper.hpp"
-#endif
+#include "seeded_rng.hpp"
+#include "text_format.hpp"
 
 namespace kneectl {
 
@@ -36,13 +33,6 @@ namespace {
 // chance of running out is below 0.99^10000 ≈ 2e-44.
 constexpr int kMaxRedraws = 10'000;
 constexpr double kMinMass = 0.01;
-constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;  // as LoaderLimits
-
-std::string number_text(double v) {
-  std::array<char, 32> buf{};
-  const std::to_chars_result r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  return std::string(buf.data(), r.ptr);
-}
 
 // ---- reading the sweep file ------------------------------------------------------
 class SweepReader {
@@ -210,22 +200,22 @@ class SweepReader {
         ++kinds;
         p.distribution = Distribution::normal;
         const auto [mean, sd] = pair_of(kv.second, sub, "mean", "sd");
-        if (!(sd > 0)) fail(&kv.second, sub + ".sd", "expected a finite number > 0, got " + number_text(sd));
+        if (!(sd > 0)) fail(&kv.second, sub + ".sd", "expected a finite number > 0, got " + shortest_text(sd));
         p.a = mean;
         p.b = sd;
       } else if (name == "uniform") {
         ++kinds;
         p.distribution = Distribution::uniform;
         const auto [lo, hi] = pair_of(kv.second, sub, "min", "max");
-        if (!(hi > lo)) fail(&kv.second, sub + ".max", "expected a number > min (" + number_text(lo) + ")");
+        if (!(hi > lo)) fail(&kv.second, sub + ".max", "expected a number > min (" + shortest_text(lo) + ")");
         p.a = lo;
         p.b = hi;
       } else if (name == "lognormal") {
         ++kinds;
         p.distribution = Distribution::lognormal;
         const auto [median, sigma] = pair_of(kv.second, sub, "median", "sigma");
-        if (!(median > 0)) fail(&kv.second, sub + ".median", "expected a finite number > 0, got " + number_text(median));
-        if (!(sigma > 0)) fail(&kv.second, sub + ".sigma", "expected a finite number > 0, got " + number_text(sigma));
+        if (!(median > 0)) fail(&kv.second, sub + ".median", "expected a finite number > 0, got " + shortest_text(median));
+        if (!(sigma > 0)) fail(&kv.second, sub + ".sigma", "expected a finite number > 0, got " + shortest_text(sigma));
         p.a = median;
         p.b = sigma;
       } else if (name == "min") {
@@ -243,7 +233,7 @@ class SweepReader {
       fail(&value, path, kinds == 0 ? "expected one of grid, normal, uniform, lognormal"
                                     : "expected only one of grid, normal, uniform, lognormal");
     if (p.min && p.max && !(*p.max > *p.min))
-      fail(&max_n, path + ".max", "expected a number > min (" + number_text(*p.min) + ")");
+      fail(&max_n, path + ".max", "expected a number > min (" + shortest_text(*p.min) + ")");
     const double lo = p.min.value_or(-std::numeric_limits<double>::infinity());
     const double hi = p.max.value_or(std::numeric_limits<double>::infinity());
     double mass = 1.0;
@@ -271,8 +261,8 @@ class SweepReader {
         break;
     }
     if (!(mass >= kMinMass))
-      fail(&value, path, "min/max keep " + number_text(mass) + " of the distribution; at least " +
-                             number_text(kMinMass) + " is needed (draws outside are redrawn)");
+      fail(&value, path, "min/max keep " + shortest_text(mass) + " of the distribution; at least " +
+                             shortest_text(kMinMass) + " is needed (draws outside are redrawn)");
     return p;
   }
 
@@ -280,21 +270,11 @@ class SweepReader {
   SweepLimits limits_;
 };
 
-std::string read_text(const std::string& path, std::size_t max_bytes, const char* what) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const auto fail = [&](const std::string& problem) { throw SweepError(path + ": " + problem); };
-  if (!fs::exists(path, ec)) fail("cannot open: no such file");
-  if (!fs::is_regular_file(path, ec)) fail(std::string("is not a regular file; expected a ") + what);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail("cannot open for reading");
-  std::string text(max_bytes + 1, '\0');
-  in.read(text.data(), static_cast<std::streamsize>(text.size()));
-  if (in.bad()) fail("cannot read");
-  text.resize(static_cast<std::size_t>(in.gcount()));
-  if (text.size() > max_bytes)
-    fail("is larger than the " + std::to_string(max_bytes) + "-byte limit for a " + std::string(what));
-  return text;
+// The sweep file (text_format.hpp); a problem is a SweepError "path: problem".
+std::string read_sweep_file(const std::string& path, std::size_t max_bytes) {
+  TextFile file = read_text_file(path, max_bytes, "sweep file", "sweep file");
+  if (!file.problem.empty()) throw SweepError(path + ": " + file.problem);
+  return std::move(file.text);
 }
 
 std::string csv_cell(const std::string& text) {
@@ -308,12 +288,17 @@ std::string csv_cell(const std::string& text) {
   return out + "\"";
 }
 
-std::string metric(double v) { return std::isfinite(v) ? number_text(v) : std::string(); }
+std::string metric(double v) { return std::isfinite(v) ? shortest_text(v) : std::string(); }
 
-constexpr const char* kMetricColumns =
-    "status,reason,rows,rms_error_deg,max_abs_error_deg,max_abs_error_after_ramp_deg,ise_rad2_s,iae_rad_s,"
-    "itae_rad_s2,fatigue_min_in_window,fatigue_max_in_window,fatigue_end,stimulation_charge_mC,motor_energy_J,"
-    "fes_duty_fraction,max_abs_error_handover_deg,mode_switches,first_switch_t_s,fault,fault_t_s";
+// After the summary figures marked `sweep` (run_metrics.hpp), in their order.
+constexpr const char* kExtraColumns = "mode_switches,first_switch_t_s,fault,fault_t_s";
+
+std::string metric_columns() {
+  std::string out = "status,reason";
+  for (const SummaryFigure& f : summary_figures())
+    if (f.sweep) out += "," + std::string(f.name);
+  return out + "," + kExtraColumns;
+}
 
 std::string row_prefix(const ScenarioDraw& d) {
   std::string out = std::to_string(d.index) + "," + std::to_string(d.seed);
@@ -323,7 +308,10 @@ std::string row_prefix(const ScenarioDraw& d) {
 
 // A row for a scenario that did not run: its reason and empty metrics.
 std::string failed_row(const ScenarioDraw& d, const char* status, const std::string& reason) {
-  return row_prefix(d) + "," + status + "," + csv_cell(reason) + ",0,,,,,,,,,,,,,,,,,\n";
+  std::string out = row_prefix(d) + "," + status + "," + csv_cell(reason);
+  for (const SummaryFigure& f : summary_figures())
+    if (f.sweep) out += f.whole != nullptr ? ",0" : ",";
+  return out + ",,,,\n";  // the extra columns
 }
 
 struct FaultWatch {
@@ -331,36 +319,12 @@ struct FaultWatch {
   double fault_t_s = std::numeric_limits<double>::quiet_NaN();
 };
 
-template <typename Stepper>
-RunResult run_scenario(const Scenario& scenario, Stepper& stepper, RunMetrics& metrics, FaultWatch& watch,
-                       CsvWriter* csv) {
-  ClosedLoop<double> loop(scenario.loop);
-  const auto sink = [&](const TickRecord<double>& record) {
-    const CsvRow row = make_csv_row(record);
-    if (csv != nullptr) csv->write_row(row);
-    metrics.add(row, record.tick, (record.command.status & status::mode_changed) != 0);
-    if (watch.fault == 0 && row.fault != 0) {
-      watch.fault = row.fault;
-      watch.fault_t_s = row.t_s;
-    }
-  };
-  if (!scenario.has_faults()) return loop.run(stepper, sink);
-  FaultInjector faults(scenario.faults);
-  return loop.run(stepper, sink, faults);
-}
-
 }  // namespace
 
 // ---- the generator --------------------------------------------------------------------
 namespace sweep_rng {
 
-std::uint64_t splitmix64(std::uint64_t& state) noexcept {
-  state += 0x9E3779B97F4A7C15ULL;
-  std::uint64_t z = state;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
+std::uint64_t splitmix64(std::uint64_t& state) noexcept { return rng::splitmix64(state); }
 
 std::uint64_t scenario_seed(std::uint64_t seed, std::uint64_t index) noexcept {
   std::uint64_t s = seed;
@@ -369,10 +333,7 @@ std::uint64_t scenario_seed(std::uint64_t seed, std::uint64_t index) noexcept {
   return splitmix64(t);
 }
 
-double uniform_open(std::uint64_t& state) noexcept {
-  // 53 random bits, centred in their interval: never 0, never 1.
-  return (static_cast<double>(splitmix64(state) >> 11) + 0.5) * 0x1.0p-53;
-}
+double uniform_open(std::uint64_t& state) noexcept { return rng::uniform_open(state); }
 
 double standard_normal(std::uint64_t& state) noexcept {
   // Box–Muller, one of the pair (a draw is a fixed number of generator steps).
@@ -388,7 +349,7 @@ SweepSpec load_sweep_text(const std::string& text, const std::string& source_nam
 }
 
 SweepSpec load_sweep(const std::string& path, const SweepLimits& limits) {
-  return load_sweep_text(read_text(path, limits.max_file_bytes, "sweep file"), path, limits);
+  return load_sweep_text(read_sweep_file(path, limits.max_file_bytes), path, limits);
 }
 
 ScenarioDraw draw_scenario(const SweepSpec& spec, std::uint64_t index) {
@@ -429,7 +390,7 @@ ScenarioDraw draw_scenario(const SweepSpec& spec, std::uint64_t index) {
     }
     if (!inside && d.failure.empty())
       d.failure = p.key + ": no draw inside [min, max] in " + std::to_string(kMaxRedraws) + " tries";
-    d.values[i].value = inside ? number_text(x) : std::string();
+    d.values[i].value = inside ? shortest_text(x) : std::string();
   }
   return d;
 }
@@ -439,11 +400,10 @@ SweepBase load_sweep_base(const std::string& config_path, const std::vector<Over
   SweepBase base;
   base.path = config_path;
   base.overrides = overrides;
-  try {
-    base.text = read_text(config_path, kMaxConfigBytes, "config file");
-  } catch (const SweepError& e) {
-    throw ConfigError(config_path, "", 0, std::string(e.what()).substr(config_path.size() + 2));
-  }
+  // Read as the loader reads it (its limit and messages).
+  TextFile file = read_text_file(config_path, LoaderLimits{}.max_file_bytes, "YAML file", "config file");
+  if (!file.problem.empty()) throw ConfigError(config_path, "", 0, file.problem);
+  base.text = std::move(file.text);
   static_cast<void>(load_scenario_text(base.text, base.path, base.overrides));  // the base alone
   const std::span<const schema::Key> keys = schema::config_schema();
   for (const SweepParameter& p : spec.parameters) {
@@ -456,7 +416,7 @@ SweepBase load_sweep_base(const std::string& config_path, const std::vector<Over
     // Every key through the loader's own checks: unknown keys with their
     // suggestion, and each grid value as --set would take it.
     std::vector<std::string> values = p.grid;
-    if (values.empty()) values.push_back(number_text(p.distribution == Distribution::uniform ? 0.5 * (p.a + p.b) : p.a));
+    if (values.empty()) values.push_back(shortest_text(p.distribution == Distribution::uniform ? 0.5 * (p.a + p.b) : p.a));
     for (const std::string& v : values) {
       std::vector<Override> o = base.overrides;
       o.push_back({p.key, v});
@@ -480,7 +440,7 @@ SweepBase load_sweep_base(const std::string& config_path, const std::vector<Over
 std::string sweep_csv_header(const SweepSpec& spec) {
   std::string out = "index,seed";
   for (const SweepParameter& p : spec.parameters) out += "," + p.key;
-  return out + "," + kMetricColumns;
+  return out + "," + metric_columns();
 }
 
 ScenarioOutcome run_sweep_scenario(const SweepBase& base, const SweepSpec& spec, std::uint64_t index,
@@ -510,24 +470,22 @@ ScenarioOutcome run_sweep_scenario(const SweepBase& base, const SweepSpec& spec,
       csv.emplace(file);
       csv->write_header();
     }
-    RunResult result;
-    std::string integrator_failure;
-    if (scenario.integrator == Integrator::rk4) {
-      Rk4Stepper<double> rk4{scenario.loop.substeps};
-      result = run_scenario(scenario, rk4, metrics, watch, csv ? &*csv : nullptr);
-    } else {
-#if defined(KNEECTL_HAVE_CVODE)
-      const std::optional<long> max_steps =
-          scenario.cvode_max_steps ? std::optional<long>(static_cast<long>(*scenario.cvode_max_steps)) : std::nullopt;
-      CvodeStepper cvode(scenario.cvode_rtol, scenario.cvode_atol, max_steps);
-      result = run_scenario(scenario, cvode, metrics, watch, csv ? &*csv : nullptr);
-      if (result.status == RunStatus::integrator_failed) integrator_failure = cvode.error_message();
-#else
+    if (scenario.integrator == Integrator::cvode && !cvode_built()) {
       if (file != nullptr) std::fclose(file);
       out.row = failed_row(d, "error", "the cvode integrator is not built into this program");
       return out;
-#endif
     }
+    const RunOutcome outcome = run_scenario(scenario, [&](const TickRecord<double>& record) {
+      const CsvRow row = make_csv_row(record);
+      if (csv) csv->write_row(row);
+      metrics.add(row, record.tick, (record.command.status & status::mode_changed) != 0);
+      if (watch.fault == 0 && row.fault != 0) {
+        watch.fault = row.fault;
+        watch.fault_t_s = row.t_s;
+      }
+    });
+    const RunResult& result = outcome.result;
+    const std::string& integrator_failure = outcome.integrator_failure;
     if (csv) {
       const bool written = csv->flush();
       csv.reset();
@@ -542,25 +500,23 @@ ScenarioOutcome run_sweep_scenario(const SweepBase& base, const SweepSpec& spec,
     const double rate = scenario.rate_hz;
     if (result.status == RunStatus::non_finite_state) {
       status = "non_finite_state";
-      reason = "the plant state is not finite at t = " + number_text(static_cast<double>(result.failed_tick) / rate) + " s";
+      reason = "the plant state is not finite at t = " + shortest_text(static_cast<double>(result.failed_tick) / rate) + " s";
     } else if (result.status == RunStatus::integrator_failed) {
       status = "integrator_failed";
-      reason = "the integrator could not reach t = " + number_text(static_cast<double>(result.failed_tick) / rate) +
+      reason = "the integrator could not reach t = " + shortest_text(static_cast<double>(result.failed_tick) / rate) +
                " s" + (integrator_failure.empty() ? "" : ": " + integrator_failure);
     } else if (watch.fault != 0) {
       status = "fault";
-      reason = "safety fault " + std::to_string(watch.fault) + " latched at t = " + number_text(watch.fault_t_s) +
+      reason = "safety fault " + std::to_string(watch.fault) + " latched at t = " + shortest_text(watch.fault_t_s) +
                " s (docs/safety.md)";
     }
     out.ok = status == "completed";
-    out.row = row_prefix(d) + "," + status + "," + csv_cell(reason) + "," + std::to_string(s.rows) + "," +
-              metric(s.rms_error_deg) + "," + metric(s.max_abs_error_deg) + "," +
-              metric(s.max_abs_error_after_ramp_deg) + "," + metric(s.ise_rad2_s) + "," + metric(s.iae_rad_s) + "," +
-              metric(s.itae_rad_s2) + "," + metric(s.fatigue_min_in_window) + "," + metric(s.fatigue_max_in_window) +
-              "," + metric(s.fatigue_end) + "," + metric(s.stimulation_charge_mC) + "," + metric(s.motor_energy_J) +
-              "," + metric(s.fes_duty_fraction) + "," + metric(s.max_abs_error_handover_deg) + "," +
-              std::to_string(s.switches.size()) + "," + (s.switches.empty() ? "" : number_text(s.switches[0].t_s)) +
-              "," + std::to_string(watch.fault) + "," + metric(watch.fault_t_s) + "\n";
+    out.row = row_prefix(d) + "," + status + "," + csv_cell(reason);
+    for (const SummaryFigure& f : summary_figures())
+      if (f.sweep) out.row += "," + figure_text(f, s, "");
+    out.row += "," + std::to_string(s.switches.size()) + "," +
+               (s.switches.empty() ? "" : shortest_text(s.switches[0].t_s)) + "," + std::to_string(watch.fault) + "," +
+               metric(watch.fault_t_s) + "\n";
   } catch (const ConfigError& e) {
     out.row = failed_row(d, "invalid", e.what());
   } catch (const std::exception& e) {

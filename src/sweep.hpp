@@ -1,8 +1,8 @@
 // Cohort sweeps (docs/sweep.md): a sweep file names config keys and how each
 // varies (a grid of values or a seeded random draw), knee_sweep runs every
 // scenario in process and writes one summary row per scenario. A scenario's
-// draws depend only on (seed, index), through a generator written here
-// (splitmix64 with Box–Muller and inverse transforms), so rows do not depend
+// draws depend only on (seed, index), through the one seeded generator
+// (seeded_rng.hpp: splitmix64, with Box–Muller here), so rows do not depend
 // on --jobs, --shard or the standard library's distributions. Not real-time
 // code: it parses files, allocates and runs threads.
 #pragma once

@@ -10,8 +10,8 @@
 #include <optional>
 #include <vector>
 
-#include "fault_injection.hpp"
 #include "kneectl/closed_loop.hpp"
+#include "run_scenario.hpp"
 
 namespace kneectl {
 
@@ -79,8 +79,11 @@ PidGains<double> gains_of(const Scenario& scenario, TuneLoop loop) noexcept {
 Evaluation evaluate_gains(const Scenario& scenario, TuneLoop loop, const PidGains<double>& gains, TuneCost cost,
                           const TuneWindow& window) {
   Evaluation ev{};
-  ClosedLoopConfig<double> config = scenario.loop;
-  pid_of(config.controller, loop).gains = gains;
+  // Every run is scored with RK4 (knee_tune warns about another integrator).
+  Scenario run = scenario;
+  run.integrator = Integrator::rk4;
+  const ClosedLoopConfig<double>& config = run.loop;
+  pid_of(run.loop.controller, loop).gains = gains;
   if (!(gains.kp >= 0.0 && gains.ki >= 0.0 && gains.kd >= 0.0)) {
     ev.failure = "a gain is negative or NaN";
     return ev;
@@ -97,22 +100,13 @@ Evaluation evaluate_gains(const Scenario& scenario, TuneLoop loop, const PidGain
   RunMetrics metrics(metrics_options);
   std::optional<std::uint64_t> fault_tick;
   FaultCause fault = FaultCause::none;
-  const auto sink = [&](const TickRecord<double>& record) {
+  const RunResult result = run_scenario(run, [&](const TickRecord<double>& record) {
     metrics.add(record);
     if (!fault_tick && record.command.fault != FaultCause::none) {
       fault_tick = record.tick;
       fault = record.command.fault;
     }
-  };
-  ClosedLoop<double> closed_loop(config);
-  Rk4Stepper<double> rk4{config.substeps};
-  RunResult result;
-  if (scenario.has_faults()) {
-    FaultInjector faults(scenario.faults);
-    result = closed_loop.run(rk4, sink, faults);
-  } else {
-    result = closed_loop.run(rk4, sink);
-  }
+  }).result;
   ev.summary = metrics.summary();
 
   if (result.status != RunStatus::completed) {

@@ -209,3 +209,39 @@ TEST(CsvWriter, RowsRoundTripAndErrorIsRefMinusTheta) {
 }
 
 }  // namespace
+
+namespace {
+
+// The columns are generated from one list (csv_writer.hpp): the header is
+// still spec §7's line, and one name per column.
+TEST(CsvColumns, HeaderIsTheSpecLineWithOneNamePerColumn) {
+  EXPECT_EQ(kneectl::kCsvHeader,
+            "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
+            "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std");
+  EXPECT_EQ(static_cast<std::size_t>(std::count(kneectl::kCsvHeader.begin(), kneectl::kCsvHeader.end(), ',')) + 1,
+            kneectl::kCsvColumnCount);
+}
+
+// Every figure of the table is a JSON key, once, in the table's order, and
+// the text layout names only figures of the table (it would throw).
+TEST(SummaryFigures, JsonHoldsEveryFigureInTableOrder) {
+  kneectl::RunMetrics m;
+  m.add(row(0.0, 1.0, 0.5, 1.0, 2), 0, false);
+  m.add(row(0.01, 1.0, 0.75, 0.99, 1), 1, true);
+  const kneectl::RunSummary s = m.summary();
+  const std::string json = kneectl::format_summary_json(s);
+  std::size_t previous = 0;
+  for (const kneectl::SummaryFigure& f : kneectl::summary_figures()) {
+    const std::string key = "\"" + std::string(f.name) + "\": ";
+    const std::size_t at = json.find(key);
+    ASSERT_NE(at, std::string::npos) << f.name;
+    EXPECT_EQ(json.find(key, at + 1), std::string::npos) << f.name;
+    EXPECT_GT(at, previous) << f.name;
+    previous = at;
+    EXPECT_EQ(json.substr(at + key.size(), json.find(',', at) - at - key.size()), kneectl::figure_text(f, s, "null"))
+        << f.name;
+  }
+  EXPECT_NO_THROW(static_cast<void>(kneectl::format_summary_text(s)));
+}
+
+}  // namespace
