@@ -1,5 +1,6 @@
 #include "run_metrics.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
@@ -91,35 +92,34 @@ RunSummary RunMetrics::summary() const {
 namespace {
 
 using S = RunSummary;
-constexpr bool in_sweep = true;
-constexpr SummaryFigure figure(std::string_view name, double S::*value, bool sweep = false) {
-  return {name, value, nullptr, sweep};
+constexpr SummaryFigure figure(std::string_view name, double S::*value, int sweep_column = 0) {
+  return {name, value, nullptr, sweep_column};
 }
 // clang-format off
 constexpr std::array kFigures{
-    SummaryFigure{"rows", nullptr, &S::rows, true},
+    SummaryFigure{"rows", nullptr, &S::rows, 1},
     figure("t_end_s", &S::t_end_s),
-    figure("rms_error_deg", &S::rms_error_deg, in_sweep),
-    figure("max_abs_error_deg", &S::max_abs_error_deg, in_sweep),
+    figure("rms_error_deg", &S::rms_error_deg, 2),
+    figure("max_abs_error_deg", &S::max_abs_error_deg, 3),
     figure("max_abs_error_t_s", &S::max_abs_error_t_s),
     figure("ramp_end_s", &S::ramp_end_s),
-    figure("max_abs_error_after_ramp_deg", &S::max_abs_error_after_ramp_deg, in_sweep),
+    figure("max_abs_error_after_ramp_deg", &S::max_abs_error_after_ramp_deg, 4),
     figure("max_abs_error_after_ramp_t_s", &S::max_abs_error_after_ramp_t_s),
     figure("fatigue_window_start_s", &S::fatigue_window_start_s),
-    figure("fatigue_min_in_window", &S::fatigue_min_in_window, in_sweep),
-    figure("fatigue_max_in_window", &S::fatigue_max_in_window, in_sweep),
-    figure("fatigue_end", &S::fatigue_end, in_sweep),
+    figure("fatigue_min_in_window", &S::fatigue_min_in_window, 8),
+    figure("fatigue_max_in_window", &S::fatigue_max_in_window, 9),
+    figure("fatigue_end", &S::fatigue_end, 10),
     figure("error_window_start_s", &S::error_window_start_s),
     figure("error_window_end_s", &S::error_window_end_s),  // infinite (null): to the end
-    figure("ise_rad2_s", &S::ise_rad2_s, in_sweep),
+    figure("ise_rad2_s", &S::ise_rad2_s, 5),
     figure("ise_deg2_s", &S::ise_deg2_s),
-    figure("iae_rad_s", &S::iae_rad_s, in_sweep),
-    figure("itae_rad_s2", &S::itae_rad_s2, in_sweep),
-    figure("stimulation_charge_mC", &S::stimulation_charge_mC, in_sweep),
-    figure("motor_energy_J", &S::motor_energy_J, in_sweep),
-    figure("fes_duty_fraction", &S::fes_duty_fraction, in_sweep),
+    figure("iae_rad_s", &S::iae_rad_s, 6),
+    figure("itae_rad_s2", &S::itae_rad_s2, 7),
+    figure("stimulation_charge_mC", &S::stimulation_charge_mC, 11),
+    figure("motor_energy_J", &S::motor_energy_J, 12),
+    figure("fes_duty_fraction", &S::fes_duty_fraction, 13),
     figure("handover_window_s", &S::handover_window_s),
-    figure("max_abs_error_handover_deg", &S::max_abs_error_handover_deg, in_sweep),
+    figure("max_abs_error_handover_deg", &S::max_abs_error_handover_deg, 14),
     figure("max_abs_error_handover_t_s", &S::max_abs_error_handover_t_s),
 };
 // clang-format on
@@ -183,6 +183,15 @@ std::string fill(std::string_view text, const RunSummary& s) {
 }  // namespace
 
 std::span<const SummaryFigure> summary_figures() noexcept { return kFigures; }
+
+std::vector<SummaryFigure> sweep_figures() {
+  std::vector<SummaryFigure> out;
+  for (const SummaryFigure& f : kFigures)
+    if (f.sweep_column > 0) out.push_back(f);
+  std::sort(out.begin(), out.end(),
+            [](const SummaryFigure& a, const SummaryFigure& b) { return a.sweep_column < b.sweep_column; });
+  return out;
+}
 
 double figure_value(const SummaryFigure& f, const RunSummary& s) noexcept {
   return f.whole != nullptr ? static_cast<double>(s.*f.whole) : s.*f.value;

@@ -98,16 +98,18 @@ class RunMetrics {
 
 // The summary's scalar figures, in the order --summary-json writes them. This
 // table is the one list of them: the JSON, the Python summary dict, knee_sweep's
-// row (the figures marked `sweep`, in this order) and the text summary (which
-// names the figures it lays out, kSummaryTextLayout in run_metrics.cpp) all
-// read it. A figure is a double, or a whole number (`whole`, e.g. rows).
+// row (the figures with a sweep column) and the text summary (which names the
+// figures it lays out, kSummaryTextLayout in run_metrics.cpp) all read it. A
+// figure is a double, or a whole number (`whole`, e.g. rows).
 struct SummaryFigure {
-  std::string_view name;  // JSON key, Python key and sweep column
+  std::string_view name;  // JSON key, Python key and sweep column name
   double RunSummary::*value = nullptr;
   std::uint64_t RunSummary::*whole = nullptr;
-  bool sweep = false;  // a column of knee_sweep's summary row
+  int sweep_column = 0;  // its place among knee_sweep's figure columns (1 = first); 0 = not a sweep column
 };
 [[nodiscard]] std::span<const SummaryFigure> summary_figures() noexcept;
+// The figures with a sweep column, in the sweep row's order.
+[[nodiscard]] std::vector<SummaryFigure> sweep_figures();
 // The figure's value as a double (a whole number converted).
 [[nodiscard]] double figure_value(const SummaryFigure& figure, const RunSummary& summary) noexcept;
 // Shortest round-trip text (std::to_chars), a whole number as its digits;

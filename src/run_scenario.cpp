@@ -3,14 +3,8 @@
 namespace kneectl {
 
 const char* status_name(RunStatus status) noexcept {
-  switch (status) {
-    case RunStatus::non_finite_state:
-      return "non_finite_state";
-    case RunStatus::integrator_failed:
-      return "integrator_failed";
-    case RunStatus::completed:
-      break;
-  }
+  if (status == RunStatus::non_finite_state) return "non_finite_state";
+  if (status == RunStatus::integrator_failed) return "integrator_failed";
   return "completed";
 }
 

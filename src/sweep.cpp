@@ -290,13 +290,12 @@ std::string csv_cell(const std::string& text) {
 
 std::string metric(double v) { return std::isfinite(v) ? shortest_text(v) : std::string(); }
 
-// After the summary figures marked `sweep` (run_metrics.hpp), in their order.
+// After the summary figures with a sweep column (run_metrics.hpp), in their order.
 constexpr const char* kExtraColumns = "mode_switches,first_switch_t_s,fault,fault_t_s";
 
 std::string metric_columns() {
   std::string out = "status,reason";
-  for (const SummaryFigure& f : summary_figures())
-    if (f.sweep) out += "," + std::string(f.name);
+  for (const SummaryFigure& f : sweep_figures()) out += "," + std::string(f.name);
   return out + "," + kExtraColumns;
 }
 
@@ -309,8 +308,7 @@ std::string row_prefix(const ScenarioDraw& d) {
 // A row for a scenario that did not run: its reason and empty metrics.
 std::string failed_row(const ScenarioDraw& d, const char* status, const std::string& reason) {
   std::string out = row_prefix(d) + "," + status + "," + csv_cell(reason);
-  for (const SummaryFigure& f : summary_figures())
-    if (f.sweep) out += f.whole != nullptr ? ",0" : ",";
+  for (const SummaryFigure& f : sweep_figures()) out += f.whole != nullptr ? ",0" : ",";
   return out + ",,,,\n";  // the extra columns
 }
 
@@ -512,8 +510,7 @@ ScenarioOutcome run_sweep_scenario(const SweepBase& base, const SweepSpec& spec,
     }
     out.ok = status == "completed";
     out.row = row_prefix(d) + "," + status + "," + csv_cell(reason);
-    for (const SummaryFigure& f : summary_figures())
-      if (f.sweep) out.row += "," + figure_text(f, s, "");
+    for (const SummaryFigure& f : sweep_figures()) out.row += "," + figure_text(f, s, "");
     out.row += "," + std::to_string(s.switches.size()) + "," +
                (s.switches.empty() ? "" : shortest_text(s.switches[0].t_s)) + "," + std::to_string(watch.fault) + "," +
                metric(watch.fault_t_s) + "\n";

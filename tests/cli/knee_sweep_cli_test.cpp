@@ -308,3 +308,19 @@ TEST(SweepDraws, TheGeneratorsMomentsMatchTheirDistributions) {
 }
 
 }  // namespace
+
+namespace {
+
+// The summary columns in docs/sweep.md's order (the figures come from the
+// summary table of run_metrics.hpp, placed by their sweep column).
+TEST(SweepHeader, SummaryColumnsInTheDocumentedOrder) {
+  const kneectl::SweepSpec spec =
+      kneectl::load_sweep_text("parameters:\n  controller.fes_pid.kp: {grid: [1.5]}\n", "s.yaml");
+  EXPECT_EQ(kneectl::sweep_csv_header(spec),
+            "index,seed,controller.fes_pid.kp,status,reason,rows,rms_error_deg,max_abs_error_deg,"
+            "max_abs_error_after_ramp_deg,ise_rad2_s,iae_rad_s,itae_rad_s2,fatigue_min_in_window,"
+            "fatigue_max_in_window,fatigue_end,stimulation_charge_mC,motor_energy_J,fes_duty_fraction,"
+            "max_abs_error_handover_deg,mode_switches,first_switch_t_s,fault,fault_t_s");
+}
+
+}  // namespace
