@@ -60,6 +60,15 @@ target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${
 # default, which no cap up to 130 mA can make break a limit (static_assert in
 # src/kneectl_c.cpp). The take-over on a stimulator fault is in.
 target_compile_definitions(fw_core INTERFACE KNEECTL_STIMULATION_LIMITS=0)
+# The controller storage this configuration needs (the host's is 4 KiB):
+# HybridController<float> without the estimator fits in 768 B (the budget
+# tests/firmware checks); src/kneectl_c.cpp static_asserts it. With the
+# estimator built in it needs more.
+if(KNEECTL_FW_ESTIMATOR)
+  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=1280)
+else()
+  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=768)
+endif()
 # -ffp-contract=off: the flag the host's kneectl::core carries as a usage
 # requirement (top-level CMakeLists.txt), given explicitly here because this
 # cross build does not use that target. g++ fuses a*b+c into VFMA by default

@@ -97,6 +97,9 @@ find_package(yaml-cpp 0.7 REQUIRED)
 add_library(kneectl_sim STATIC
   scenario_config.cpp
   config_loader.cpp
+  config_schema.cpp
+  config_reference.cpp
+  config_yaml_walk.cpp
   csv_writer.cpp
   fault_injection.cpp
   run_metrics.cpp

@@ -1,4 +1,4 @@
-// The C API v1 of include/kneectl/kneectl.h over HybridController<float>. The
+// The C API of include/kneectl/kneectl.h over HybridController<float>. The
 // same file is compiled for the host (library kneectl_c) and for the firmware
 // (firmware/CMakeLists.txt). Field-by-field copies only: kneectl_default_params
 // reads ControllerConfig<float>{} so the paper's values and the safety
@@ -10,6 +10,7 @@
 #include <type_traits>
 
 #include "kneectl/controller.hpp"
+#include "kneectl/kneectl_fields.hpp"
 
 namespace {
 
@@ -25,19 +26,14 @@ constexpr std::uint32_t remembered_fault_mask = 0xFFFFFF00u;
 
 // ---- storage ----------------------------------------------------------------
 // kneectl_controller's size is ABI: the controller may grow inside it without
-// a version bump. The fatigue estimator of issue 15 (its EKF state, 124 B,
-// and its model, 144 B) spent the 320 B reserve that was kept for it:
-// HybridController<float> was 984 B on x86-64; issue 13's table reference
-// (the reference config's pointer to a caller-owned table) took it to
-// 1000 B, leaving 24 B, which is this reserve. The next growth past it means
-// a larger KNEECTL_CONTROLLER_STORAGE_BYTES and a new KNEECTL_API_VERSION.
-// Issue 22's stimulation config, current slew limit and pulse limiter took
-// it to 1048 B: the storage is 1280 B from API version 2 (232 B reserve).
-constexpr std::size_t storage_reserve_bytes = 24;
+// a version bump. History: 1024 B until issue 15's estimator and issue 13's
+// table reference took HybridController<float> to 1000 B; issue 22's
+// stimulation config and limits to 1048 B, and the storage to 1280 B (API
+// version 2). Issue 19 gives the host 4096 B (API version 3), so the next
+// features grow inside it; a firmware build defines
+// KNEECTL_CONTROLLER_STORAGE_BYTES to what its configuration needs, checked here.
 static_assert(sizeof(Controller) <= KNEECTL_CONTROLLER_STORAGE_BYTES,
-              "KNEECTL_CONTROLLER_STORAGE_BYTES too small for HybridController<float>");
-static_assert(sizeof(Controller) + storage_reserve_bytes <= KNEECTL_CONTROLLER_STORAGE_BYTES,
-              "HybridController<float> ate the storage reserve: raise the storage and the API version");
+              "KNEECTL_CONTROLLER_STORAGE_BYTES too small for HybridController<float> in this configuration");
 static_assert(alignof(Controller) <= alignof(decltype(kneectl_controller::storage)),
               "kneectl_controller storage under-aligned for HybridController<float>");
 static_assert(std::is_trivially_destructible_v<Controller>, "storage is reused without a destructor call");
@@ -50,7 +46,7 @@ static_assert(sizeof(kneectl::ControllerState<float>) <= 256, "controller run st
 // (AAPCS Cortex-M, x86-64, AArch64: uint64_t 8-aligned); the structs have no
 // interior padding. A change here is an ABI change: append fields only and
 // bump KNEECTL_API_VERSION.
-static_assert(KNEECTL_API_VERSION == 2u, "layout below is API version 2 (v1 + issue 22: storage 1280 B)");
+static_assert(KNEECTL_API_VERSION == 3u, "layout below is API version 3 (v1; storage 1280 B in v2, 4096 B in v3)");
 #define KNEECTL_AT(type, field, offset) static_assert(offsetof(type, field) == (offset), #type "." #field)
 static_assert(sizeof(kneectl_reference_params) == 28);
 KNEECTL_AT(kneectl_reference_params, type, 0);
@@ -80,7 +76,7 @@ KNEECTL_AT(kneectl_observer_params, substeps, 16);
 static_assert(sizeof(kneectl_stimulator_params) == 8);
 KNEECTL_AT(kneectl_stimulator_params, threshold_current_mA, 0);
 KNEECTL_AT(kneectl_stimulator_params, saturation_current_mA, 4);
-static_assert(sizeof(kneectl_safety_params) == 48);
+static_assert(sizeof(kneectl_safety_params) == 52);
 KNEECTL_AT(kneectl_safety_params, max_current_mA, 0);
 KNEECTL_AT(kneectl_safety_params, max_torque_Nm, 4);
 KNEECTL_AT(kneectl_safety_params, max_torque_rate_Nm_s, 8);
@@ -93,7 +89,8 @@ KNEECTL_AT(kneectl_safety_params, max_repeated_samples, 32);
 KNEECTL_AT(kneectl_safety_params, max_missing_samples, 36);
 KNEECTL_AT(kneectl_safety_params, max_missed_ticks, 40);
 KNEECTL_AT(kneectl_safety_params, fault_damping_Nm_s_rad, 44);
-static_assert(sizeof(kneectl_params) == 184);  // 180 B of fields + tail padding to 8
+KNEECTL_AT(kneectl_safety_params, max_fault_damping_torque_Nm, 48);  // issue 19, in kneectl_params' tail padding
+static_assert(sizeof(kneectl_params) == 184);  // 184 B of fields (180 B + tail padding to 8 before issue 19)
 KNEECTL_AT(kneectl_params, struct_size, 0);    // first, in every version
 KNEECTL_AT(kneectl_params, rate_hz, 4);
 KNEECTL_AT(kneectl_params, reference, 8);
@@ -213,47 +210,8 @@ static_assert(KNEECTL_TRANSFER_HOLD == static_cast<int>(kneectl::TransferPolicy:
 static_assert(KNEECTL_TRANSFER_RESET == static_cast<int>(kneectl::TransferPolicy::reset));
 
 // ---- conversions ------------------------------------------------------------------
-kneectl_pid_params to_c(const kneectl::PidConfig<float>& p) noexcept {
-  return {p.gains.kp, p.gains.ki, p.gains.kd, p.output_min, p.output_max};
-}
-
-kneectl::PidConfig<float> from_c(const kneectl_pid_params& p) noexcept {
-  return {{p.kp, p.ki, p.kd}, p.output_min, p.output_max};
-}
-
-kneectl_safety_params to_c(const kneectl::SafetyConfig<float>& s) noexcept {
-  kneectl_safety_params p{};
-  p.max_current_mA = s.max_current_mA;
-  p.max_torque_Nm = s.max_torque_Nm;
-  p.max_torque_rate_Nm_s = s.max_torque_rate_Nm_s;
-  p.theta_min_rad = s.theta_min_rad;
-  p.theta_max_rad = s.theta_max_rad;
-  p.theta_margin_rad = s.theta_margin_rad;
-  p.max_speed_rad_s = s.max_speed_rad_s;
-  p.max_step_rad = s.max_step_rad;
-  p.max_repeated_samples = s.max_repeated_samples;
-  p.max_missing_samples = s.max_missing_samples;
-  p.max_missed_ticks = s.max_missed_ticks;
-  p.fault_damping_Nm_s_rad = s.fault_damping_Nm_s_rad;
-  return p;
-}
-
-kneectl::SafetyConfig<float> from_c(const kneectl_safety_params& p) noexcept {
-  kneectl::SafetyConfig<float> s{};
-  s.max_current_mA = p.max_current_mA;
-  s.max_torque_Nm = p.max_torque_Nm;
-  s.max_torque_rate_Nm_s = p.max_torque_rate_Nm_s;
-  s.theta_min_rad = p.theta_min_rad;
-  s.theta_max_rad = p.theta_max_rad;
-  s.theta_margin_rad = p.theta_margin_rad;
-  s.max_speed_rad_s = p.max_speed_rad_s;
-  s.max_step_rad = p.max_step_rad;
-  s.max_repeated_samples = p.max_repeated_samples;
-  s.max_missing_samples = p.max_missing_samples;
-  s.max_missed_ticks = p.max_missed_ticks;
-  s.fault_damping_Nm_s_rad = p.fault_damping_Nm_s_rad;
-  return s;
-}
+// The params and options fields: kneectl_fields.hpp's lists, both ways.
+using kneectl::c_fields::c_path;
 
 kneectl::SensorSample<float> from_c(const kneectl_sample& c) noexcept {
   kneectl::SensorSample<float> s{};
@@ -265,180 +223,44 @@ kneectl::SensorSample<float> from_c(const kneectl_sample& c) noexcept {
   return s;
 }
 
-// ---- validation errors in C field paths ------------------------------------------
-// The core names fields as the config file does, relative to their section
-// ("period_s", "kp"); the C API names the kneectl_params path
-// ("scheduler.period_ticks", "motor_pid.kp"). The section is the first one
-// whose own validate() gives the very error ControllerConfig::validate() gave
-// (validate() checks them in this order); an error no section gives is one of
-// ControllerConfig's own checks (section ""). tests/capi/capi_v1_test.c
-// checks every field.
-constexpr bool same_text(const char* a, const char* b) noexcept {
-  if (a == nullptr || b == nullptr) return a == b;
-  while (*a != '\0' && *a == *b) {
-    ++a;
-    ++b;
-  }
-  return *a == *b;
-}
-
-// The C paths of the fields the core validates under their own name: the
-// section, a dot, the core's name ("motor_pid.kp"); top-level fields without
-// the dot.
-constexpr const char* c_paths[] = {
-    "rate_hz",
-    "fes_pid.output_min",
-    "fes_pid.output_max",
-    "reference.ramp_s",
-    "reference.frequency_hz",
-    "motor_pid.kp",
-    "motor_pid.ki",
-    "motor_pid.kd",
-    "motor_pid.output_min",
-    "motor_pid.output_max",
-    "fes_pid.kp",
-    "fes_pid.ki",
-    "fes_pid.kd",
-    "scheduler.fatigue_threshold",
-    "observer.activation_tau_s",
-    "observer.fatigue_tau_s",
-    "observer.recovery_tau_s",
-    "observer.mu_min",
-    "stimulator.threshold_current_mA",
-    "stimulator.saturation_current_mA",
-    "safety.max_current_mA",
-    "safety.max_torque_Nm",
-    "safety.max_torque_rate_Nm_s",
-    "safety.theta_min_rad",
-    "safety.theta_max_rad",
-    "safety.theta_margin_rad",
-    "safety.max_speed_rad_s",
-    "safety.max_step_rad",
-    "safety.max_repeated_samples",
-    "safety.max_missing_samples",
-    "safety.max_missed_ticks",
-    // ControllerConfig's own cross-checks, named by their full path.
-    "reference.target_rad",
-    "reference.amplitude_rad",
-    "safety.fault_damping_Nm_s_rad",
-};
-
-// The fields the core names otherwise (config-file units, or a cross-check
-// in ControllerConfig::validate(), section "").
-struct Renamed {
-  const char* section;
-  const char* core;
-  const char* c;
-};
-constexpr Renamed renamed[] = {
-    {"reference", "target_deg", "reference.target_rad"},
-    {"reference", "slope_deg_s", "reference.slope_rad_s"},
-    {"reference", "offset_deg", "reference.offset_rad"},
-    {"reference", "amplitude_deg", "reference.amplitude_rad"},
-    {"scheduler", "period_s", "scheduler.period_ticks"},
-    {"scheduler", "dwell_s", "scheduler.dwell_ticks"},
-    {"", "substeps", "observer.substeps"},
-    {"", "max_current_mA", "safety.max_current_mA"},
-    // hysteresis: kneectl_init() uses the default 0.98 (kneectl_default_options()).
-    {"scheduler", "recovery_threshold", "options.recovery_threshold"},
-    // A build without the estimator (KNEECTL_FATIGUE_ESTIMATOR=0, the firmware's).
-    {"", "fatigue_source", "options.fatigue_source"},
-};
-
-// path == section "." core, or == core for section "".
-constexpr bool is_path(const char* path, const char* section, const char* core) noexcept {
-  if (*section != '\0') {
-    while (*section != '\0' && *section == *path) {
-      ++section;
-      ++path;
-    }
-    if (*section != '\0' || *path != '.') return false;
-    ++path;
-  }
-  return same_text(path, core);
-}
-
-// The core checks "output_min <= 0 and < output_max" (and, for FES, both
-// within [0, 1]) under output_min's name; name output_max when it is the culprit.
-const char* refine_pid_limit(const char* core, const kneectl::PidConfig<float>& pid, bool fes_range) noexcept {
-  const bool min_fine = fes_range ? pid.output_min >= 0.0f : pid.output_min <= 0.0f;  // false for NaN
-  return min_fine ? (fes_range ? "fes_pid.output_max" : "output_max") : core;
-}
-
-// Runs only on an invalid params, at configuration time: optimised for size.
-[[gnu::cold, gnu::noinline]] kneectl::ParamError c_field_path(const kneectl::ParamError& e, const Config& c) noexcept {
-  const struct {
-    const char* name;
-    kneectl::ParamError error;
-  } sections[] = {
-      {"reference", c.reference.validate()}, {"motor_pid", c.motor_pid.validate()},
-      {"fes_pid", c.fes_pid.validate()},     {"scheduler", c.scheduler.validate()},
-      {"observer", c.observer.validate()},   {"stimulator", c.stimulator.validate()},
-      {"safety", c.safety.validate()},
-  };
-  const char* section = "";
-  for (const auto& s : sections) {
-    if (!s.error.ok() && same_text(s.error.field, e.field) && same_text(s.error.expected, e.expected)) {
-      section = s.name;
-      break;
-    }
-  }
-  const char* core = e.field;
-  if (same_text(core, "output_min")) {
-    if (same_text(section, "motor_pid")) core = refine_pid_limit(core, c.motor_pid, false);
-    if (same_text(section, "fes_pid")) core = refine_pid_limit(core, c.fes_pid, false);
-  } else if (same_text(core, "fes_pid.output_min")) {
-    core = refine_pid_limit(core, c.fes_pid, true);
-  }
-  for (const Renamed& r : renamed) {
-    if (same_text(r.section, section) && same_text(r.core, core)) return {r.c, e.expected};
-  }
-  for (const char* path : c_paths) {
-    if (is_path(path, section, core)) return {path, e.expected};
-  }
-  return {section[0] != '\0' ? section : e.field, e.expected};  // not reached while the table is complete
-}
-
-// Enumerations and the layout are checked here (C passes plain integers); the
-// rest is ControllerConfig::validate(). struct_size is read first: it is the
-// only field at the same place in every layout.
+// ---- validation ---------------------------------------------------------------------
+// ControllerConfig::validate() names the member and its section
+// (ParamError::in); c_path() turns that into the C path. Enumerations are
+// checked here where C passes plain integers the core's types cannot hold;
+// the rest is the core's. struct_size is read first: it is the only field at
+// the same place in every layout.
+constexpr const char* struct_size_field = "struct_size";
+constexpr const char* options_struct_size_field = "options.struct_size";
 constexpr const char* struct_size_expected = "sizeof(kneectl_params) of this library: fill with kneectl_default_params()";
 
-kneectl::ParamError to_config(const kneectl_params& p, Config& c) noexcept {
-  if (p.struct_size != sizeof(kneectl_params)) return {"struct_size", struct_size_expected};
+// Runs only on an invalid config, at configuration time: kept out of line.
+[[gnu::cold, gnu::noinline]] kneectl::ParamError named(const kneectl::ParamError& e) noexcept {
+  return {c_path(e), e.expected};
+}
+[[gnu::cold, gnu::noinline]] kneectl::ParamError named_option(const kneectl::ParamError& e) noexcept {
+  return {kneectl::c_fields::c_option_path(e), e.expected};
+}
+
+// params into c: the checks of what C passes as plain integers, then the fields.
+kneectl::ParamError read_params(const kneectl_params& p, Config& c) noexcept {
+  if (p.struct_size != sizeof(kneectl_params)) return {struct_size_field, struct_size_expected};
   if (p.reference.type > KNEECTL_REFERENCE_SINE) return {"reference.type", "ramp_hold, ramp or sine"};
   if (p.scheduler.type > KNEECTL_SCHEDULER_HYSTERESIS) return {"scheduler.type", "pdt, fes_only, robot_only or hysteresis"};
   if (p.transfer > KNEECTL_TRANSFER_RESET) return {"transfer", "hold or reset"};
-  c.rate_hz = p.rate_hz;
-  c.reference.type = static_cast<kneectl::ReferenceType>(p.reference.type);
-  c.reference.target_rad = p.reference.target_rad;
-  c.reference.ramp_s = p.reference.ramp_s;
-  c.reference.slope_rad_s = p.reference.slope_rad_s;
-  c.reference.offset_rad = p.reference.offset_rad;
-  c.reference.amplitude_rad = p.reference.amplitude_rad;
-  c.reference.frequency_hz = p.reference.frequency_hz;
-  c.motor_pid = from_c(p.motor_pid);
-  c.fes_pid = from_c(p.fes_pid);
-  c.scheduler.type = static_cast<kneectl::SchedulerType>(p.scheduler.type);
-  c.scheduler.dwell_ticks = p.scheduler.dwell_ticks;
-  c.scheduler.period_ticks = p.scheduler.period_ticks;
-  c.scheduler.fatigue_threshold = p.scheduler.fatigue_threshold;
-  c.transfer = static_cast<kneectl::TransferPolicy>(p.transfer);
-  c.observer.activation_tau_s = p.observer.activation_tau_s;
-  c.observer.fatigue_tau_s = p.observer.fatigue_tau_s;
-  c.observer.recovery_tau_s = p.observer.recovery_tau_s;
-  c.observer.mu_min = p.observer.mu_min;
-  c.observer_substeps = p.observer.substeps;
-  c.stimulator.threshold_current_mA = p.stimulator.threshold_current_mA;
-  c.stimulator.saturation_current_mA = p.stimulator.saturation_current_mA;
-  c.safety = from_c(p.safety);
+  kneectl::c_fields::from_c(p, c);
+  return {};
+}
+
+kneectl::ParamError to_config(const kneectl_params& p, Config& c) noexcept {
+  if (kneectl::ParamError e = read_params(p, c); !e.ok()) return e;
   const kneectl::ParamError e = c.validate();
-  return e.ok() ? e : c_field_path(e, c);
+  return e.ok() ? e : named(e);
 }
 
 kneectl_error error_code(const kneectl::ParamError& e) noexcept {
   if (e.ok()) return KNEECTL_OK;
-  return same_text(e.field, "struct_size") ? KNEECTL_ERROR_STRUCT_SIZE : KNEECTL_ERROR_INVALID_PARAMS;
+  return e.field == struct_size_field || e.field == options_struct_size_field ? KNEECTL_ERROR_STRUCT_SIZE
+                                                                             : KNEECTL_ERROR_INVALID_PARAMS;
 }
 
 bool initialized(const kneectl_controller* ctrl) noexcept { return ctrl->initialized == initialized_magic; }
@@ -534,127 +356,35 @@ void write_safe_command(const kneectl_controller* ctrl, kneectl_command* command
 }
 
 // ---- kneectl_options --------------------------------------------------------------
-// The option fields the core validates, under their C path. Each sub-config
-// is validated on its own so the error names the options field; a cross-check
-// only ControllerConfig::validate() makes keeps its params path.
-struct OptionPath {
-  const char* core;
-  const char* c;
-};
-constexpr OptionPath motor_pid_paths[] = {
-    {"tracking_time_constant_s", "options.motor_pid.tracking_time_constant_s"},
-    {"integral_min", "options.motor_pid.integral_min"},
-    {"integral_max", "options.motor_pid.integral_max"},
-    {"derivative_filter_tau_s", "options.motor_pid.derivative_filter_tau_s"},
-};
-constexpr OptionPath fes_pid_paths[] = {
-    {"tracking_time_constant_s", "options.fes_pid.tracking_time_constant_s"},
-    {"integral_min", "options.fes_pid.integral_min"},
-    {"integral_max", "options.fes_pid.integral_max"},
-    {"derivative_filter_tau_s", "options.fes_pid.derivative_filter_tau_s"},
-};
-constexpr OptionPath model_paths[] = {
-    {"mass_kg", "options.model.mass_kg"},     {"com_distance_m", "options.model.com_distance_m"},
-    {"inertia_kgm2", "options.model.inertia_kgm2"}, {"gravity_mps2", "options.model.gravity_mps2"},
-    {"theta_eq_rad", "options.model.theta_eq_rad"}, {"phi0_rad", "options.model.phi0_rad"},
-    {"d1", "options.model.d1"}, {"d2", "options.model.d2"}, {"d3", "options.model.d3"},
-    {"d4", "options.model.d4"}, {"d5", "options.model.d5"}, {"d6", "options.model.d6"},
-    {"c0", "options.model.c0"}, {"c1", "options.model.c1"}, {"c2", "options.model.c2"},
-    {"c3", "options.model.c3"},
-};
-
-template <std::size_t N>
-kneectl::ParamError option_path(const kneectl::ParamError& e, const OptionPath (&paths)[N]) noexcept {
-  for (const OptionPath& p : paths)
-    if (same_text(p.core, e.field)) return {p.c, e.expected};
-  return e;  // a params field (e.g. a gain), already named by to_config()
-}
-
-kneectl::PidConfig<float> with_options(kneectl::PidConfig<float> pid, const kneectl_pid_options& o) noexcept {
-  pid.anti_windup = static_cast<kneectl::AntiWindup>(o.anti_windup);
-  pid.derivative_on = static_cast<kneectl::DerivativeOn>(o.derivative_on);
-  pid.tracking_time_constant_s = o.tracking_time_constant_s;
-  pid.integral_min = o.integral_min;
-  pid.integral_max = o.integral_max;
-  pid.derivative_filter_tau_s = o.derivative_filter_tau_s;
-  return pid;
-}
-
-kneectl_pid_options to_c_options(const kneectl::PidConfig<float>& pid) noexcept {
-  return {static_cast<std::uint32_t>(pid.anti_windup), pid.tracking_time_constant_s, pid.integral_min,
-          pid.integral_max,  pid.derivative_filter_tau_s,  static_cast<std::uint32_t>(pid.derivative_on)};
-}
-
 constexpr const char* options_size_expected = "sizeof(kneectl_options) of this library: fill with kneectl_default_options()";
 
-// params through to_config(), then the options on top; the same checks as
-// kneectl_init() plus the options'.
+// params and options into c, checked as kneectl_init() checks params, plus
+// the model (which the core checks only for the estimator: flash).
 kneectl::ParamError to_config(const kneectl_params& p, const kneectl_options& o, Config& c) noexcept {
-  if (o.struct_size != sizeof(kneectl_options)) return {"options.struct_size", options_size_expected};
-  if (o.motor_pid.anti_windup > KNEECTL_ANTI_WINDUP_BACK_CALCULATION)
-    return {"options.motor_pid.anti_windup", "none, conditional_integration or back_calculation"};
-  if (o.fes_pid.anti_windup > KNEECTL_ANTI_WINDUP_BACK_CALCULATION)
-    return {"options.fes_pid.anti_windup", "none, conditional_integration or back_calculation"};
-  if (o.motor_pid.derivative_on > KNEECTL_DERIVATIVE_ON_MEASUREMENT)
-    return {"options.motor_pid.derivative_on", "error or measurement"};
-  if (o.fes_pid.derivative_on > KNEECTL_DERIVATIVE_ON_MEASUREMENT)
-    return {"options.fes_pid.derivative_on", "error or measurement"};
-  if (o.handover_type > KNEECTL_HANDOVER_BLEND) return {"options.handover_type", "instant or blend"};
+  if (o.struct_size != sizeof(kneectl_options)) return {options_struct_size_field, options_size_expected};
   if (o.fatigue_source > KNEECTL_FATIGUE_SOURCE_ESTIMATOR) return {"options.fatigue_source", "observer or estimator"};
-  // Set before to_config() validates, so a hysteresis threshold pair is
-  // judged with the caller's recovery_threshold (named through `renamed`).
-  c.scheduler.recovery_threshold = o.recovery_threshold;
-  if (kneectl::ParamError e = to_config(p, c); !e.ok()) return e;
-  c.motor_pid = with_options(c.motor_pid, o.motor_pid);
-  c.fes_pid = with_options(c.fes_pid, o.fes_pid);
-  if (kneectl::ParamError e = c.motor_pid.validate(); !e.ok()) return option_path(e, motor_pid_paths);
-  if (kneectl::ParamError e = c.fes_pid.validate(); !e.ok()) return option_path(e, fes_pid_paths);
-  c.handover.type = static_cast<kneectl::HandoverType>(o.handover_type);
-  c.handover.feedforward = o.feedforward != 0u;
-  c.handover.preactivate_s = o.preactivate_s;
-  c.handover.fade_s = o.fade_s;
-  if (!(o.preactivate_s >= 0.0f && o.preactivate_s <= 60.0f)) return {"options.preactivate_s", "a number in [0, 60] s"};
-  if (!(o.fade_s >= 0.0f && o.fade_s <= 60.0f)) return {"options.fade_s", "a number in [0, 60] s"};
-  const kneectl_model_params& m = o.model;
-  c.model.shank = {m.mass_kg, m.com_distance_m, m.inertia_kgm2, m.gravity_mps2, m.theta_eq_rad};
-  c.model.passive = {m.phi0_rad, m.d1, m.d2, m.d3, m.d4, m.d5, m.d6};
-  c.model.muscle.c0 = m.c0;
-  c.model.muscle.c1 = m.c1;
-  c.model.muscle.c2 = m.c2;
-  c.model.muscle.c3 = m.c3;
+  // Before to_config() validates: a hysteresis threshold pair is judged with
+  // the caller's recovery_threshold, the PID options with its gains.
+  if (kneectl::ParamError e = read_params(p, c); !e.ok()) return e;
+  kneectl::c_fields::from_c(o, c);
   c.model.muscle.dynamics = c.observer;  // the C API's one muscle model
-  // The core leaves the model unchecked (flash); a C caller gets it checked.
-  if (kneectl::ParamError e = c.model.shank.validate(); !e.ok()) return option_path(e, model_paths);
-  if (kneectl::ParamError e = c.model.passive.validate(); !e.ok()) return option_path(e, model_paths);
-  if (kneectl::ParamError e = c.model.muscle.validate(); !e.ok()) return option_path(e, model_paths);
-  c.estimator.enabled = o.fatigue_source == KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
-  const kneectl::ParamError e = c.validate();
-  return e.ok() ? e : c_field_path(e, c);
+  if (kneectl::ParamError e = c.validate(); !e.ok()) return named_option(e);
+  if (kneectl::ParamError e = c.model.shank.validate(); !e.ok()) return named_option(e.in("model.shank"));
+  if (kneectl::ParamError e = c.model.passive.validate(); !e.ok()) return named_option(e.in("model.passive"));
+  if (kneectl::ParamError e = c.model.muscle.validate(); !e.ok()) return named_option(e.in("model.muscle"));
+  return {};
 }
 
 }  // namespace
+
 
 extern "C" {
 
 void kneectl_default_options(kneectl_options* options) {
   if (options == nullptr) return;
-  const Config c{};
-  kneectl_options& o = *options;
-  o = kneectl_options{};
-  o.struct_size = sizeof(kneectl_options);
-  o.recovery_threshold = c.scheduler.recovery_threshold;
-  o.motor_pid = to_c_options(c.motor_pid);
-  o.fes_pid = to_c_options(c.fes_pid);
-  o.handover_type = static_cast<std::uint32_t>(c.handover.type);
-  o.feedforward = c.handover.feedforward ? 1u : 0u;
-  o.preactivate_s = c.handover.preactivate_s;
-  o.fade_s = c.handover.fade_s;
-  o.fatigue_source = c.estimator.enabled ? KNEECTL_FATIGUE_SOURCE_ESTIMATOR : KNEECTL_FATIGUE_SOURCE_OBSERVER;
-  const kneectl::PlantParams<float>& m = c.model;
-  o.model = {m.shank.mass_kg,   m.shank.com_distance_m, m.shank.inertia_kgm2, m.shank.gravity_mps2,
-             m.shank.theta_eq_rad, m.passive.phi0_rad, m.passive.d1,       m.passive.d2,
-             m.passive.d3,      m.passive.d4,          m.passive.d5,        m.passive.d6,
-             m.muscle.c0,       m.muscle.c1,           m.muscle.c2,         m.muscle.c3};
+  *options = kneectl_options{};
+  options->struct_size = sizeof(kneectl_options);
+  kneectl::c_fields::to_c(Config{}, *options);
 }
 
 kneectl_error kneectl_validate_options(const kneectl_params* params, const kneectl_options* options,
@@ -665,7 +395,7 @@ kneectl_error kneectl_validate_options(const kneectl_params* params, const kneec
   if (e.ok()) return KNEECTL_OK;
   if (field != nullptr) *field = e.field;
   if (expected != nullptr) *expected = e.expected;
-  return same_text(e.field, "options.struct_size") ? KNEECTL_ERROR_STRUCT_SIZE : error_code(e);
+  return error_code(e);
 }
 
 kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_params* params,
@@ -677,7 +407,7 @@ kneectl_error kneectl_init_with_options(kneectl_controller* ctrl, const kneectl_
   if (params == nullptr || options == nullptr) return KNEECTL_ERROR_NULL;
   Config c{};
   const kneectl::ParamError e = to_config(*params, *options, c);
-  if (!e.ok()) return same_text(e.field, "options.struct_size") ? KNEECTL_ERROR_STRUCT_SIZE : error_code(e);
+  if (!e.ok()) return error_code(e);
   return construct(ctrl, c, held, stimulator);
 }
 
@@ -685,33 +415,9 @@ uint32_t kneectl_api_version(void) { return KNEECTL_API_VERSION; }
 
 void kneectl_default_params(kneectl_params* params) {
   if (params == nullptr) return;
-  const Config c{};
-  kneectl_params& p = *params;
-  p = kneectl_params{};
-  p.struct_size = sizeof(kneectl_params);
-  p.rate_hz = c.rate_hz;
-  p.reference.type = static_cast<std::uint32_t>(c.reference.type);
-  p.reference.target_rad = c.reference.target_rad;
-  p.reference.ramp_s = c.reference.ramp_s;
-  p.reference.slope_rad_s = c.reference.slope_rad_s;
-  p.reference.offset_rad = c.reference.offset_rad;
-  p.reference.amplitude_rad = c.reference.amplitude_rad;
-  p.reference.frequency_hz = c.reference.frequency_hz;
-  p.motor_pid = to_c(c.motor_pid);
-  p.fes_pid = to_c(c.fes_pid);
-  p.transfer = static_cast<std::uint32_t>(c.transfer);
-  p.scheduler.type = static_cast<std::uint32_t>(c.scheduler.type);
-  p.scheduler.fatigue_threshold = c.scheduler.fatigue_threshold;
-  p.scheduler.dwell_ticks = c.scheduler.dwell_ticks;
-  p.scheduler.period_ticks = c.scheduler.period_ticks;
-  p.observer.activation_tau_s = c.observer.activation_tau_s;
-  p.observer.fatigue_tau_s = c.observer.fatigue_tau_s;
-  p.observer.recovery_tau_s = c.observer.recovery_tau_s;
-  p.observer.mu_min = c.observer.mu_min;
-  p.observer.substeps = c.observer_substeps;
-  p.stimulator.threshold_current_mA = c.stimulator.threshold_current_mA;
-  p.stimulator.saturation_current_mA = c.stimulator.saturation_current_mA;
-  p.safety = to_c(c.safety);
+  *params = kneectl_params{};
+  params->struct_size = sizeof(kneectl_params);
+  kneectl::c_fields::to_c(Config{}, *params);
 }
 
 kneectl_error kneectl_validate_params(const kneectl_params* params, const char** field, const char** expected) {

@@ -5,6 +5,7 @@
 
 #include <new>
 
+#include "kneectl/kneectl_fields.hpp"
 #include "kneectl/safety_supervisor.hpp"
 
 namespace kneectl_fw {
@@ -19,18 +20,7 @@ volatile float g_sink = 0.0f;
 
 void supervisor_probe_init(const kneectl_params& p) noexcept {
   kneectl::SafetyConfig<float> c{};
-  c.max_current_mA = p.safety.max_current_mA;
-  c.max_torque_Nm = p.safety.max_torque_Nm;
-  c.max_torque_rate_Nm_s = p.safety.max_torque_rate_Nm_s;
-  c.theta_min_rad = p.safety.theta_min_rad;
-  c.theta_max_rad = p.safety.theta_max_rad;
-  c.theta_margin_rad = p.safety.theta_margin_rad;
-  c.max_speed_rad_s = p.safety.max_speed_rad_s;
-  c.max_step_rad = p.safety.max_step_rad;
-  c.max_repeated_samples = p.safety.max_repeated_samples;
-  c.max_missing_samples = p.safety.max_missing_samples;
-  c.max_missed_ticks = p.safety.max_missed_ticks;
-  c.fault_damping_Nm_s_rad = p.safety.fault_damping_Nm_s_rad;
+  kneectl::c_fields::from_c(p.safety, c);  // kneectl.h's list of the safety fields
   const kneectl::StimulatorParams<float> st{p.stimulator.threshold_current_mA, p.stimulator.saturation_current_mA};
   g_supervisor = ::new (static_cast<void*>(g_storage)) kneectl::SafetySupervisor<float>(c, st, 1.0f / p.rate_hz);
   g_state = kneectl::SafetyState<float>{};

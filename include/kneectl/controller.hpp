@@ -61,47 +61,51 @@ struct ControllerConfig {
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     if (!(detail::finite(rate_hz) && rate_hz >= Scalar(kMinRate_hz))) return {"rate_hz", "a rate in [20, 10000] Hz"};
-    if (ParamError e = reference.validate(); !e.ok()) return e;
-    if (ParamError e = motor_pid.validate(); !e.ok()) return e;
-    if (ParamError e = fes_pid.validate(); !e.ok()) return e;
-    if (!(fes_pid.output_min >= Scalar(0) && fes_pid.output_max <= Scalar(1)))
-      return {"fes_pid.output_min", "FES output limits within [0, 1]"};
-    if (ParamError e = scheduler.validate(); !e.ok()) return e;
-    if (ParamError e = observer.validate(); !e.ok()) return e;
+    if (ParamError e = reference.validate(); !e.ok()) return e.in("reference");
+    if (ParamError e = motor_pid.validate(); !e.ok()) return e.in("motor_pid");
+    if (ParamError e = fes_pid.validate(); !e.ok()) return e.in("fes_pid");
+    if (!(fes_pid.output_min >= Scalar(0))) return {"output_min", "FES output limits within [0, 1]", "fes_pid"};
+    if (!(fes_pid.output_max <= Scalar(1))) return {"output_max", "FES output limits within [0, 1]", "fes_pid"};
+    if (ParamError e = scheduler.validate(); !e.ok()) return e.in("scheduler");
+    if (ParamError e = observer.validate(); !e.ok()) return e.in("observer");
     if (!(rate_hz <= Scalar(kMaxRate_hz))) return {"rate_hz", "a rate in [20, 10000] Hz"};
+    // observer_substeps is the observer's: section "observer", as in kneectl_params.
     if (observer_substeps == 0 || observer_substeps > kMaxObserverSubsteps)
-      return {"substeps", "an integer in [1, 1000000]"};
+      return {"substeps", "an integer in [1, 1000000]", "observer"};
     // The observer's RK4 must be stable, or μ̂ goes NaN (a fault, but one a
     // configuration can rule out): h/τ ≤ 2.5 for its fastest time constant,
     // inside classic RK4's real-axis limit of 2.785.
     const Scalar fastest_tau_s = std::min({observer.activation_tau_s, observer.fatigue_tau_s, observer.recovery_tau_s});
     const Scalar substep_s = Scalar(1) / rate_hz / static_cast<Scalar>(observer_substeps);
     if (!(substep_s <= Scalar(2.5) * fastest_tau_s))
-      return {"substeps", "enough substeps that 1/(rate_hz * substeps) <= 2.5 x the fastest observer time constant"};
+      return {"substeps", "enough substeps that 1/(rate_hz * substeps) <= 2.5 x the fastest observer time constant",
+              "observer"};
     if (reference.type == ReferenceType::sine && !(reference.frequency_hz <= rate_hz / Scalar(2)))
       return {"reference.frequency_hz", "a frequency <= rate_hz / 2"};
-    if (ParamError e = stimulator.validate(); !e.ok()) return e;
-    if (ParamError e = safety.validate(); !e.ok()) return e;
-    if (ParamError e = handover.validate(); !e.ok()) return e;
+    if (ParamError e = stimulator.validate(); !e.ok()) return e.in("stimulator");
+    if (ParamError e = safety.validate(); !e.ok()) return e.in("safety");
+    if (ParamError e = handover.validate(); !e.ok()) return e.in("handover");
     if (estimator.enabled) {
       if (!kHasFatigueEstimator)
-        return {"fatigue_source", "observer or plant: this build has no estimator (KNEECTL_FATIGUE_ESTIMATOR=0)"};
+        return {"enabled", "observer or plant: this build has no estimator (KNEECTL_FATIGUE_ESTIMATOR=0)", "estimator"};
       // The estimator integrates the whole model, so here it must be sound.
-      if (ParamError e = estimator.validate(); !e.ok()) return e;
-      if (ParamError e = model.shank.validate(); !e.ok()) return e;
-      if (ParamError e = model.passive.validate(); !e.ok()) return e;
-      if (ParamError e = model.muscle.validate(); !e.ok()) return e;
+      if (ParamError e = estimator.validate(); !e.ok()) return e.in("estimator");
+      if (ParamError e = model.shank.validate(); !e.ok()) return e.in("model.shank");
+      if (ParamError e = model.passive.validate(); !e.ok()) return e.in("model.passive");
+      if (ParamError e = model.muscle.validate(); !e.ok()) return e.in("model.muscle");
       if (!(substep_s <= Scalar(2.5) * model.muscle.dynamics.activation_tau_s))
-        return {"substeps", "enough substeps that 1/(rate_hz * substeps) <= 2.5 x the model's activation_tau_s"};
+        return {"substeps", "enough substeps that 1/(rate_hz * substeps) <= 2.5 x the model's activation_tau_s",
+                "observer"};
     }
     // Below the threshold eq 4 cannot produce any current under the cap.
     if (!(safety.max_current_mA >= stimulator.threshold_current_mA))
-      return {"max_current_mA", "a current >= the stimulator's threshold_current_mA"};
-    if (ParamError e = stimulation.validate_safety(); !e.ok()) return e;
+      return {"max_current_mA", "a current >= the stimulator's threshold_current_mA", "safety"};
+    if (ParamError e = stimulation.validate_safety(); !e.ok()) return e.in("stimulation");
     if constexpr (kHasStimulationLimits) {
-      if (ParamError e = stimulation.validate(safety.max_current_mA); !e.ok()) return e;
+      if (ParamError e = stimulation.validate(safety.max_current_mA); !e.ok()) return e.in("stimulation");
     } else if (stimulation.max_current_rate_mA_s < std::numeric_limits<Scalar>::infinity()) {
-      return {"max_current_rate_mA_s", "unset: this build has no current slew limit (KNEECTL_STIMULATION_LIMITS=0)"};
+      return {"max_current_rate_mA_s", "unset: this build has no current slew limit (KNEECTL_STIMULATION_LIMITS=0)",
+              "stimulation"};
     }
     // The safe state's damper must not drive the knee (kMaxFaultDampingPerInertiaRate);
     // an unusable model inertia refuses any damping.

@@ -19,6 +19,9 @@ enum class HandoverType : std::uint8_t {
   blend,    // pre-activation, bumpless start, fade (docs/model.md section 10)
 };
 
+// The longest pre-activation or fade window (validate(); the loader's range).
+inline constexpr double kMaxHandoverWindow_s = 60.0;
+
 template <typename Scalar>
 struct HandoverConfig {
   // blend: FES starts this long before a stage boundary that ends a motor phase.
@@ -30,10 +33,12 @@ struct HandoverConfig {
   bool feedforward = false;
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
-    // One rule for the three (flash); the loader names the key.
-    if (!(type <= HandoverType::blend && preactivate_s >= Scalar(0) && preactivate_s <= Scalar(60) &&
-          fade_s >= Scalar(0) && fade_s <= Scalar(60)))
-      return {"handover", "type instant or blend, preactivate_s and fade_s in [0, 60] s"};
+    // The only place these bounds are written: the C API and the loader
+    // (docs/config.md) take them from here.
+    if (!(type <= HandoverType::blend)) return {"type", "instant or blend"};
+    constexpr Scalar max_s = Scalar(kMaxHandoverWindow_s);
+    if (!(preactivate_s >= Scalar(0) && preactivate_s <= max_s)) return {"preactivate_s", "a number in [0, 60] s"};
+    if (!(fade_s >= Scalar(0) && fade_s <= max_s)) return {"fade_s", "a number in [0, 60] s"};
     return {};
   }
 };

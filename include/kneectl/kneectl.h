@@ -1,4 +1,4 @@
-/* kneectl C API v1: the hybrid knee controller (spec §4, §5) with its safety
+/* kneectl C API (v3; the v1 functions unchanged): the hybrid knee controller (spec §4, §5) with its safety
  * supervisor (docs/safety.md) for C callers and firmware, Scalar = float.
  * C11 and C++ compatible; plain structs only.
  *
@@ -37,7 +37,12 @@ extern "C" {
 #endif
 
 /* This header's API version; kneectl_api_version() returns the library's. */
-#define KNEECTL_API_VERSION 2u /* 2: issue 22, the storage grew (stimulation config and limits) */
+#define KNEECTL_API_VERSION 3u
+/* 2: issue 22, the storage grew (stimulation config and limits).
+ * 3: issue 19, the storage is 4096 B (KNEECTL_CONTROLLER_STORAGE_BYTES); no
+ *    struct or function changed. A v1/v2 caller recompiles: its
+ *    kneectl_controller objects grow, and a check of kneectl_api_version()
+ *    against its own KNEECTL_API_VERSION says 3. Source stays compatible. */
 
 /* Return codes. */
 typedef enum kneectl_error {
@@ -165,20 +170,28 @@ typedef struct kneectl_stimulator_params {
 } kneectl_stimulator_params;
 
 /* The safety supervisor's limits (the C++ SafetyConfig<float>); θ is
- * positive in extension. */
+ * positive in extension. The one list of them: it declares this struct and
+ * drives the C++ conversions (src/kneectl_fields.hpp), the parameter block
+ * and the firmware probe. X(type, name): the C++ member has the same name.
+ * Append only (the layout is ABI); the ranges are SafetyConfig::validate()'s
+ * (docs/config.md). */
+#define KNEECTL_SAFETY_PARAMS_FIELDS(X)                                                          \
+  X(float, max_current_mA)         /* stimulation cap, (0, 130] mA, >= threshold_current_mA */ \
+  X(float, max_torque_Nm)          /* cap on |motor torque|, > 0 */                             \
+  X(float, max_torque_rate_Nm_s)   /* torque slew limit, > 0; +INFINITY = off */                \
+  X(float, theta_min_rad)          /* range of motion: commands driving further out are cut; */ \
+  X(float, theta_max_rad)          /*   past it by more than the margin is a fault */           \
+  X(float, theta_margin_rad)       /* >= 0 */                                                   \
+  X(float, max_speed_rad_s)        /* |θ̇| above it is a fault, > 0 */                           \
+  X(float, max_step_rad)           /* a larger change per tick is a sensor fault, > 0 */        \
+  X(uint32_t, max_repeated_samples) /* ticks the sample sequence may repeat */                  \
+  X(uint32_t, max_missing_samples) /* samples the sequence may skip at once */                  \
+  X(uint32_t, max_missed_ticks)    /* missed ticks reported at once, <= 100 */                  \
+  X(float, fault_damping_Nm_s_rad) /* torque −b·θ̇ while faulted (bounded by max_torque_Nm); 0 = off */ \
+  X(float, max_fault_damping_torque_Nm) /* cap on that torque, [0, 200]; 0 = off (max_torque_Nm alone) */
+#define KNEECTL_DECLARE_FIELD(type, name) type name;
 typedef struct kneectl_safety_params {
-  float max_current_mA;        /* stimulation cap, (0, 130] mA and >= threshold_current_mA */
-  float max_torque_Nm;         /* cap on |motor torque|, > 0 */
-  float max_torque_rate_Nm_s;  /* torque slew limit, > 0; +INFINITY = off */
-  float theta_min_rad;         /* range of motion: commands driving further out are cut; */
-  float theta_max_rad;         /*   past it by more than the margin is a fault */
-  float theta_margin_rad;      /* >= 0 */
-  float max_speed_rad_s;       /* |θ̇| above it is a fault, > 0 */
-  float max_step_rad;          /* a larger change per tick is a sensor fault, > 0 */
-  uint32_t max_repeated_samples; /* ticks the sample sequence may repeat */
-  uint32_t max_missing_samples;  /* samples the sequence may skip at once */
-  uint32_t max_missed_ticks;     /* missed ticks reported at once, <= 100 */
-  float fault_damping_Nm_s_rad;  /* torque −b·θ̇ while faulted (bounded by max_torque_Nm); 0 = off */
+  KNEECTL_SAFETY_PARAMS_FIELDS(KNEECTL_DECLARE_FIELD)
 } kneectl_safety_params;
 
 /* Controller configuration (the C++ ControllerConfig<float>). Fill it with
@@ -245,13 +258,17 @@ enum { KNEECTL_HANDOVER_INSTANT = 0, KNEECTL_HANDOVER_BLEND = 1 };
  * corrected by the measured angle (docs/model.md section 11). */
 enum { KNEECTL_FATIGUE_SOURCE_OBSERVER = 0, KNEECTL_FATIGUE_SOURCE_ESTIMATOR = 1 };
 
+/* X(type, name): the C++ PidConfig member has the same name (as
+ * KNEECTL_SAFETY_PARAMS_FIELDS). */
+#define KNEECTL_PID_OPTIONS_FIELDS(X)                                                                 \
+  X(uint32_t, anti_windup)         /* KNEECTL_ANTI_WINDUP_* */                                        \
+  X(float, tracking_time_constant_s) /* back-calculation T_t, >= 0; 0: sqrt(kd/ki), else kp/ki */    \
+  X(float, integral_min)           /* clamp of ki·∫e dt in output units, <= 0; -INFINITY: none */    \
+  X(float, integral_max)           /* >= 0; +INFINITY: none */                                        \
+  X(float, derivative_filter_tau_s) /* first-order filter on the D input, >= 0; 0: off */            \
+  X(uint32_t, derivative_on)       /* KNEECTL_DERIVATIVE_ON_* */
 typedef struct kneectl_pid_options {
-  uint32_t anti_windup;            /* KNEECTL_ANTI_WINDUP_* */
-  float tracking_time_constant_s;  /* back-calculation T_t, >= 0; 0: sqrt(kd/ki), else kp/ki */
-  float integral_min;              /* clamp of ki·∫e dt in output units, <= 0; -INFINITY: none */
-  float integral_max;              /* >= 0; +INFINITY: none */
-  float derivative_filter_tau_s;   /* first-order filter on the D input, >= 0; 0: off */
-  uint32_t derivative_on;          /* KNEECTL_DERIVATIVE_ON_* */
+  KNEECTL_PID_OPTIONS_FIELDS(KNEECTL_DECLARE_FIELD)
 } kneectl_pid_options;
 
 /* The controller's model of the patient (the knee_sim keys controller.model.*):
@@ -278,9 +295,17 @@ typedef struct kneectl_options {
 } kneectl_options;
 
 /* Storage for one controller, sized and aligned for the C++ object it holds
- * (checked at compile time in kneectl_c.cpp). The fatigue estimator used the
- * headroom that was kept for it: 984 of the 1024 B on x86-64. Treat as opaque. */
-#define KNEECTL_CONTROLLER_STORAGE_BYTES 1280
+ * (checked at compile time in kneectl_c.cpp). Treat as opaque.
+ * API version 3 (issue 19): 4096 B on the host, room for the features that
+ * follow without another break (HybridController<float> is about 1 KiB). A
+ * firmware build, which compiles kneectl_c.cpp itself, may define
+ * KNEECTL_CONTROLLER_STORAGE_BYTES to what its configuration needs (the
+ * firmware of firmware/ uses 768 B: no estimator); a static_assert in
+ * kneectl_c.cpp refuses a size the controller does not fit in. Define it the
+ * same for every file of one image. */
+#ifndef KNEECTL_CONTROLLER_STORAGE_BYTES
+#define KNEECTL_CONTROLLER_STORAGE_BYTES 4096
+#endif
 typedef struct kneectl_controller {
   union {
     unsigned char bytes[KNEECTL_CONTROLLER_STORAGE_BYTES];

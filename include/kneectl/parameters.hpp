@@ -6,13 +6,30 @@
 
 namespace kneectl {
 
-// What validate() found wrong: the offending field (as named in the config,
-// relative to its section) and what was expected. Both point at literals.
+// What validate() found wrong: the offending field (its member name, relative
+// to its section), what was expected, and the section it sits in, filled in
+// as ControllerConfig::validate() descends (`in("motor_pid")`): section
+// "motor_pid", field "kp" is the member path motor_pid.kp. A cross-check of
+// ControllerConfig names its field by the full path with no section
+// ("reference.target_rad"). The C API and the loader turn the member path
+// into their own names (kneectl_fields.hpp, the schema) without guessing.
+// All three point at literals: no allocation, usable in constexpr.
 struct ParamError {
   const char* field = nullptr;
   const char* expected = nullptr;
+  const char* section = nullptr;  // nullptr: field is relative to ControllerConfig
   [[nodiscard]] constexpr bool ok() const noexcept { return field == nullptr; }
+  // This error inside `name` (a member path such as "model.shank"); an error
+  // that already carries its section keeps it.
+  [[nodiscard]] constexpr ParamError in(const char* name) const noexcept {
+    return {field, expected, section != nullptr || field == nullptr ? section : name};
+  }
 };
+
+// The largest current any configuration may ask for: research stimulators stop
+// there (RehaMove3 / ScienceMode4 reject |I| > 130 mA). The one place the
+// number is written: the validators and the loader's schema ranges use it.
+inline constexpr double kStimulatorHardLimit_mA = 130.0;
 
 namespace detail {
 template <typename Scalar>
@@ -117,8 +134,7 @@ struct StimulatorParams {
       return {"threshold_current_mA", "a finite number >= 0"};
     if (!(detail::finite(saturation_current_mA) && saturation_current_mA > threshold_current_mA))
       return {"saturation_current_mA", "a finite number > threshold_current_mA"};
-    // Research stimulators stop at 130 mA (kStimulatorHardLimit_mA in safety_supervisor.hpp).
-    if (!(saturation_current_mA <= Scalar(130))) return {"saturation_current_mA", "a current <= 130 mA"};
+    if (!(saturation_current_mA <= Scalar(kStimulatorHardLimit_mA))) return {"saturation_current_mA", "a current <= 130 mA"};
     return {};
   }
 

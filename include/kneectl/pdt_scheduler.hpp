@@ -41,8 +41,8 @@ struct SchedulerConfig {
   Scalar recovery_threshold = Scalar(0.98);
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
-    if (period_ticks == 0) return {"period_s", "a whole number of ticks > 0"};
-    if (dwell_ticks > UINT64_MAX - period_ticks) return {"dwell_s", "dwell + period to fit in 64-bit ticks"};
+    if (period_ticks == 0) return {"period_ticks", "a whole number of ticks > 0"};
+    if (dwell_ticks > UINT64_MAX - period_ticks) return {"dwell_ticks", "dwell + period to fit in 64-bit ticks"};
     if (!(detail::finite(fatigue_threshold) && fatigue_threshold >= Scalar(0) && fatigue_threshold <= Scalar(1)))
       return {"fatigue_threshold", "a finite number in [0, 1]"};
     // Equal thresholds would chatter between the actuators every few ticks.

@@ -87,8 +87,11 @@ struct PidConfig {
     // The limits must hold 0 ("nothing"), or the loop pushes even at zero
     // error (issue 20: FES output_min 0.9 stimulated at 55.8 mA with the knee
     // 20° above target), and must leave the loop some room.
-    if (!(output_min <= Scalar(0) && output_min < output_max)) return {"output_min", "output_min <= 0 and < output_max"};
+    // Each limit named when it is the culprit: a NaN or negative output_max
+    // is output_max's error, an empty window ([0, 0]) output_min's.
+    if (!(output_min <= Scalar(0))) return {"output_min", "output_min <= 0 and < output_max"};
     if (!(output_max >= Scalar(0))) return {"output_max", "output_max >= 0 and > output_min"};
+    if (!(output_min < output_max)) return {"output_min", "output_min <= 0 and < output_max"};
     if (anti_windup != AntiWindup::none && anti_windup != AntiWindup::conditional_integration &&
         anti_windup != AntiWindup::back_calculation)
       return {"anti_windup", "none, conditional_integration or back_calculation"};

@@ -75,16 +75,16 @@ struct ReferenceConfig {
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     switch (type) {
       case ReferenceType::ramp_hold:
-        if (!detail::finite(target_rad)) return {"target_deg", "a finite number"};
+        if (!detail::finite(target_rad)) return {"target_rad", "a finite number"};
         if (!(detail::finite(ramp_s) && ramp_s >= Scalar(0))) return {"ramp_s", "a finite number >= 0"};
         break;
       case ReferenceType::ramp:
-        if (!detail::finite(target_rad)) return {"target_deg", "a finite number"};
-        if (!detail::finite(slope_rad_s)) return {"slope_deg_s", "a finite number"};
+        if (!detail::finite(target_rad)) return {"target_rad", "a finite number"};
+        if (!detail::finite(slope_rad_s)) return {"slope_rad_s", "a finite number"};
         break;
       case ReferenceType::sine:
-        if (!detail::finite(offset_rad)) return {"offset_deg", "a finite number"};
-        if (!detail::finite(amplitude_rad)) return {"amplitude_deg", "a finite number"};
+        if (!detail::finite(offset_rad)) return {"offset_rad", "a finite number"};
+        if (!detail::finite(amplitude_rad)) return {"amplitude_rad", "a finite number"};
         if (!(detail::finite(frequency_hz) && frequency_hz >= Scalar(0)))
           return {"frequency_hz", "a finite number >= 0"};
         break;

@@ -22,9 +22,8 @@
 
 namespace kneectl {
 
-// The largest current any configuration may ask for: research stimulators stop
-// there (RehaMove3 / ScienceMode4 reject |I| > 130 mA).
-inline constexpr double kStimulatorHardLimit_mA = 130.0;
+// kStimulatorHardLimit_mA, the largest current any configuration may ask
+// for, is in parameters.hpp (StimulatorParams checks it too).
 // The most missed ticks one tick() catches up in its fatigue model; more is a
 // fault anyway (validate() keeps max_missed_ticks at or below it), and this
 // bounds the tick's run time.
@@ -105,6 +104,9 @@ struct SafetyConfig {
   // ends like any command; 0 = off (0 N·m). ControllerConfig::validate()
   // bounds b by kMaxFaultDampingPerInertiaRate.
   Scalar fault_damping_Nm_s_rad = Scalar(0);
+  // A cap on that damping torque below max_torque_Nm (a safe state that never
+  // pushes the limb hard, however fast it moves); 0 = off (max_torque_Nm alone).
+  Scalar max_fault_damping_torque_Nm = Scalar(0);
   // Field names as in the C API (kneectl_safety_params).
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     // constexpr: folded at compile time, so no double arithmetic reaches firmware.
@@ -134,6 +136,8 @@ struct SafetyConfig {
     if (max_missed_ticks > kMaxCatchUpTicks) return {"max_missed_ticks", "an integer in [0, 100]"};
     if (!(detail::finite(fault_damping_Nm_s_rad) && fault_damping_Nm_s_rad >= Scalar(0)))
       return {"fault_damping_Nm_s_rad", "a finite number >= 0"};
+    if (!(max_fault_damping_torque_Nm >= Scalar(0) && max_fault_damping_torque_Nm <= Scalar(kMaxTorqueCap_Nm)))
+      return {"max_fault_damping_torque_Nm", "a number in [0, 200] N·m (0: max_torque_Nm alone)"};
     return {};
   }
 
@@ -388,7 +392,10 @@ class SafetySupervisor {
     std::uint32_t bits = status::fault;
     if (c_.fault_damping_Nm_s_rad > Scalar(0) && s.speed_known && damping_trusted(s.fault)) {
       const Scalar wanted_Nm = -c_.fault_damping_Nm_s_rad * s.speed_rad_s;
-      torque_Nm = std::clamp(wanted_Nm, -c_.max_torque_Nm, c_.max_torque_Nm);
+      const Scalar cap_Nm = c_.max_fault_damping_torque_Nm > Scalar(0)
+                                ? std::min(c_.max_fault_damping_torque_Nm, c_.max_torque_Nm)
+                                : c_.max_torque_Nm;
+      torque_Nm = std::clamp(wanted_Nm, -cap_Nm, cap_Nm);
       if (torque_Nm != wanted_Nm) bits |= status::torque_limited;
       if ((s.last_theta_rad >= c_.theta_max_rad && torque_Nm > Scalar(0)) ||
           (s.last_theta_rad <= c_.theta_min_rad && torque_Nm < Scalar(0))) {

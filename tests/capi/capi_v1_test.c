@@ -17,7 +17,7 @@ _Static_assert(sizeof(kneectl_params) == 184, "kneectl_params layout");
 _Static_assert(offsetof(kneectl_params, struct_size) == 0, "struct_size first");
 _Static_assert(offsetof(kneectl_params, scheduler) == 80, "kneectl_params.scheduler");
 _Static_assert(offsetof(kneectl_params, safety) == 132, "kneectl_params.safety");
-_Static_assert(sizeof(kneectl_safety_params) == 48, "kneectl_safety_params layout");
+_Static_assert(sizeof(kneectl_safety_params) == 52, "kneectl_safety_params layout"); /* issue 19: + max_fault_damping_torque_Nm */
 _Static_assert(sizeof(kneectl_sample) == 20, "kneectl_sample layout");
 _Static_assert(sizeof(kneectl_command) == 56, "kneectl_command layout");
 _Static_assert(offsetof(kneectl_command, fault) == 48, "kneectl_command.fault");
@@ -42,7 +42,7 @@ static void test_version_and_struct_size(void) {
   const char* expected = NULL;
   kneectl_params* short_params;
 
-  CHECK(KNEECTL_API_VERSION == 2u);
+  CHECK(KNEECTL_API_VERSION == 3u); /* issue 19: the storage grew to 4096 B */
   CHECK(kneectl_api_version() == KNEECTL_API_VERSION);
 
   memset(&ctrl, 0, sizeof ctrl);
@@ -147,6 +147,9 @@ static const field_case field_cases[] = {
     BAD(motor_pid.output_min, F32, 35.0),           /* the limits must contain 0 */
     BAD(safety.max_missed_ticks, U32, 101.0),
     BAD(safety.fault_damping_Nm_s_rad, F32, -1.0),
+    BAD(safety.max_fault_damping_torque_Nm, F32, -1.0),   /* issue 19 */
+    BAD(safety.max_fault_damping_torque_Nm, F32, 201.0),
+    GOOD(safety.max_fault_damping_torque_Nm, F32, 5.0),
 };
 
 static void set_field(kneectl_params* p, const field_case* c) {

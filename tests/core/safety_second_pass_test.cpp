@@ -352,6 +352,41 @@ TYPED_TEST(SafetySecondPass, FaultDampingNeverPushesOutPastTheRange) {
   EXPECT_GE(up.motor_torque_Nm, S(0));
 }
 
+// issue 19: max_fault_damping_torque_Nm caps the safe state's damping torque
+// below max_torque_Nm; 0 (the default) leaves max_torque_Nm alone.
+TYPED_TEST(SafetySecondPass, FaultDampingTorqueCapBindsAndIsNeutralWhenOff) {
+  using S = TypeParam;
+  const auto damping_torque = [](S cap_Nm, S speed_rad_s) {
+    kneectl::SafetyConfig<S> c{};
+    c.fault_damping_Nm_s_rad = S(20);
+    c.max_fault_damping_torque_Nm = cap_Nm;
+    EXPECT_TRUE(c.validate().ok());
+    const kneectl::SafetySupervisor<S> sup(c, kneectl::StimulatorParams<S>{}, S(0.01));
+    kneectl::SafetyState<S> s{};
+    s.fault = FaultCause::emergency_stop;
+    s.speed_known = true;
+    s.speed_rad_s = speed_rad_s;
+    s.last_theta_rad = S(0.5);  // inside the range: no range cut
+    return sup.safe_output(s);
+  };
+  // Off: -b·θ̇ up to max_torque_Nm (40 N·m), as before the field existed.
+  EXPECT_EQ(damping_torque(S(0), S(1)).motor_torque_Nm, S(-20));
+  EXPECT_EQ(damping_torque(S(0), S(3)).motor_torque_Nm, S(-40));
+  // On: the smaller cap decides, and the cut is flagged.
+  const auto capped = damping_torque(S(5), S(1));
+  EXPECT_EQ(capped.motor_torque_Nm, S(-5));
+  EXPECT_NE(capped.status & status::torque_limited, 0u);
+  EXPECT_EQ(damping_torque(S(5), S(-1)).motor_torque_Nm, S(5));
+  EXPECT_EQ(damping_torque(S(50), S(3)).motor_torque_Nm, S(-40));  // above max_torque_Nm: that cap binds
+  EXPECT_EQ(damping_torque(S(50), S(1)).motor_torque_Nm, S(-20));  // not reached: unchanged
+  // Out of range values are refused, naming the field.
+  for (const S bad : {S(-1), S(201), std::numeric_limits<S>::quiet_NaN()}) {
+    kneectl::SafetyConfig<S> c{};
+    c.max_fault_damping_torque_Nm = bad;
+    EXPECT_STREQ(c.validate().field, "max_fault_damping_torque_Nm");
+  }
+}
+
 // ---- 5. reset and re-init keep the latch -------------------------------------------------
 
 TYPED_TEST(SafetySecondPass, ResetKeepsALatchedFaultPowerOnResetDoesNot) {

@@ -124,7 +124,7 @@ TEST(PdtScheduler, ValidateRejectsZeroPeriodAndBadThreshold) {
   SchedulerConfig<double> c{};
   EXPECT_TRUE(c.validate().ok());
   c.period_ticks = 0;
-  EXPECT_STREQ(c.validate().field, "period_s");
+  EXPECT_STREQ(c.validate().field, "period_ticks");  // the member; the loader names period_s
   c = {};
   c.fatigue_threshold = 1.5;
   EXPECT_STREQ(c.validate().field, "fatigue_threshold");
