@@ -10,15 +10,16 @@ namespace {
 
 float f(double v) { return static_cast<float>(v); }
 
+// The PID options (kneectl.h's KNEECTL_PID_OPTIONS_FIELDS) are kneectl_options',
+// not the block's: any of them away from its default (off) is refused, by name.
 std::optional<std::string> pid_options(const char* key, const PidConfig<double>& p) {
   const std::string k = std::string("controller.") + key + ".";
   const char* why = ": not in the parameter block (C API v1 has the paper's plain PID only)";
-  if (p.anti_windup != AntiWindup::none) return k + "anti_windup" + why;
-  if (p.derivative_on != DerivativeOn::error) return k + "derivative_on" + why;
-  if (p.tracking_time_constant_s != 0.0) return k + "tracking_time_constant_s" + why;
-  if (std::isfinite(p.integral_min)) return k + "integral_min" + why;
-  if (std::isfinite(p.integral_max)) return k + "integral_max" + why;
-  if (p.derivative_filter_tau_s != 0.0) return k + "derivative_filter_tau_s" + why;
+  constexpr PidConfig<double> off{};
+#define KNEECTL_REFUSE_OPTION(type, name) \
+  if (p.name != off.name) return k + #name + why;
+  KNEECTL_PID_OPTIONS_FIELDS(KNEECTL_REFUSE_OPTION)
+#undef KNEECTL_REFUSE_OPTION
   return std::nullopt;
 }
 
