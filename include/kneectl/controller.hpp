@@ -150,15 +150,6 @@ template <typename Scalar>
   return {};
 }
 
-// Bits of Command::status (the supervisor's bits 4–10 are in safety_supervisor.hpp).
-namespace status {
-inline constexpr std::uint32_t measurement_not_finite = 1u << 0;  // θ was NaN/inf (a fault)
-inline constexpr std::uint32_t output_not_finite = 1u << 1;       // PID output NaN/inf (a fault)
-inline constexpr std::uint32_t fes_saturated = 1u << 2;           // FES PID asked for u outside its limits
-inline constexpr std::uint32_t mode_changed = 1u << 3;            // this tick switched actuator
-inline constexpr std::uint32_t handover = 1u << 11;               // a blend drives both actuators (handover.hpp)
-}  // namespace status
-
 template <typename Scalar>
 struct Command {
   std::uint64_t tick;

@@ -12,3 +12,4 @@
 #include "kneectl/plant.hpp"
 #include "kneectl/reference.hpp"
 #include "kneectl/rk4.hpp"
+#include "kneectl/status.hpp"

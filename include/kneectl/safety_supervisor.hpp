@@ -18,6 +18,7 @@
 
 #include "kneectl/parameters.hpp"
 #include "kneectl/pid.hpp"
+#include "kneectl/status.hpp"
 #include "kneectl/stimulation.hpp"
 
 namespace kneectl {
@@ -156,17 +157,6 @@ struct SensorSample {
   std::uint32_t missed_ticks = 0;
   bool emergency_stop = false;  // level of the stop input; asserted = fault
 };
-
-// Bits the supervisor sets in Command::status (controller.hpp has bits 0–3).
-namespace status {
-inline constexpr std::uint32_t fault = 1u << 4;                // latched fault: outputs in the safe state
-inline constexpr std::uint32_t current_limited = 1u << 5;      // stimulation cut to max_current_mA
-inline constexpr std::uint32_t torque_limited = 1u << 6;       // motor torque cut to ±max_torque_Nm
-inline constexpr std::uint32_t torque_rate_limited = 1u << 7;  // motor torque slew-limited
-inline constexpr std::uint32_t range_limited = 1u << 8;        // a command driving past the range was cut
-inline constexpr std::uint32_t sample_repeated = 1u << 9;      // the sample counter did not advance
-inline constexpr std::uint32_t ticks_missed = 1u << 10;        // the caller reported missed ticks
-}  // namespace status
 
 // Run state; part of ControllerState.
 template <typename Scalar>

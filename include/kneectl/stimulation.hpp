@@ -17,6 +17,7 @@
 #include <limits>
 
 #include "kneectl/parameters.hpp"
+#include "kneectl/status.hpp"
 
 // KNEECTL_STIMULATION_LIMITS=0 builds the controller without the pulse
 // limits and the current slew limit (the firmware, to stay within its flash
@@ -189,14 +190,6 @@ struct StimulationConfig {
     return Scalar(2) * static_cast<Scalar>(pulse_width_us) * Scalar(1e-6) * frequency_hz;
   }
 };
-
-// Bits in Command::status, appended after the controller's and the
-// supervisor's (bits 0–11).
-namespace status {
-inline constexpr std::uint32_t degraded = 1u << 12;  // the stimulator failed: the motor holds the knee alone
-inline constexpr std::uint32_t pulse_limited = 1u << 13;  // current cut to the charge / density / protocol limit
-inline constexpr std::uint32_t current_rate_limited = 1u << 14;  // current rise cut by max_current_rate_mA_s
-}  // namespace status
 
 // The per-tick stage after SafetySupervisor::limit(): the pulse limits and the
 // current slew limit. It only ever lowers the current (and u with it), so it
