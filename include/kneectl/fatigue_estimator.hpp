@@ -17,6 +17,7 @@
 
 #include "kneectl/muscle_dynamics.hpp"
 #include "kneectl/parameters.hpp"
+#include "kneectl/plant.hpp"
 #include "kneectl/rk4.hpp"
 
 // KNEECTL_FATIGUE_ESTIMATOR=0 builds the controller without the estimator
@@ -119,7 +120,7 @@ class FatigueEstimator {
                    std::uint32_t substeps) noexcept
       : m_(model),
         muscle_(MuscleRateConstants<Scalar>::from(model.muscle.dynamics)),
-        max_gravity_torque_Nm_(model.shank.mass_kg * model.shank.gravity_mps2 * model.shank.com_distance_m),
+        max_gravity_torque_Nm_(max_gravity_torque_Nm(model.shank)),
         inv_inertia_per_kgm2_(Scalar(1) / model.shank.inertia_kgm2),
         dt_s_(dt_s),
         substeps_(substeps),
@@ -200,11 +201,11 @@ class FatigueEstimator {
     clamp_to_ranges(z);
   }
 
-  // dz/dt under held inputs: eqs 1, 5, 6 of the model with s on eq 3, in
-  // the plant's order of operations, so that with s = 1 it is the plant's
+  // dz/dt under held inputs: eqs 1, 5, 6 of the model (plant.hpp's
+  // torques) with s on eq 3, so that with s = 1 it is the plant's
   // right-hand side to rounding.
   [[nodiscard]] Vector rhs(const Vector& z, Scalar motor_torque_Nm, Scalar u_fes) const noexcept {
-    const Terms t = terms(z);
+    const TorqueBreakdown<Scalar> t = torques(z, terms(z));
     const MuscleRates<Scalar> m =
         muscle_rates(muscle_, z[estimator_index::activation], z[estimator_index::fatigue_deficit], u_fes);
     Vector dz;
@@ -215,31 +216,27 @@ class FatigueEstimator {
     return dz;
   }
 
-  // ∂(dz/dt)/∂z, analytic (the plant's Jacobian with the s column added).
+  // ∂(dz/dt)/∂z, analytic: the plant's Jacobian (plant.hpp) at strength s,
+  // with the s column added.
   [[nodiscard]] Matrix jacobian(const Vector& z) const noexcept {
-    const Scalar one(1);
-    const Terms t = terms(z);
-    const auto& d = m_.passive;
-    const auto& c = m_.muscle;
-    const Scalar dgravity_dtheta = max_gravity_torque_Nm_ * std::cos(z[estimator_index::theta] + m_.shank.theta_eq_rad);
+    const KneeTerms<Scalar> k = terms(z);
     const Scalar alpha = z[estimator_index::activation];
     const Scalar deficit = z[estimator_index::fatigue_deficit];
-    const Scalar fatigue = one - deficit;
-    const Scalar strength = z[estimator_index::strength];
-    const Scalar dpassive_dphi = d.d1 + d.d3 * d.d4 * t.flexion_stop - d.d5 * d.d6 * t.extension_stop;
-    const Scalar dshape_dphi = Scalar(2) * c.c2 * t.phi + c.c1;
+    const Scalar fatigue = Scalar(1) - deficit;
+    const TorquePartials<Scalar> dtau =
+        knee_torque_partials(m_, max_gravity_torque_Nm_, k, alpha, fatigue, z[estimator_index::strength]);
+    const MusclePartials<Scalar> dm = muscle_rate_partials(muscle_, alpha, deficit);
     const Scalar inv_j = inv_inertia_per_kgm2_;
     Matrix a = Matrix::Zero();
-    a(0, 1) = one;
-    a(1, 0) = (-dgravity_dtheta - dpassive_dphi - strength * dshape_dphi * t.velocity_gain * alpha * fatigue) * inv_j;
-    a(1, 1) = (-d.d2 - strength * t.shape * c.c3 * alpha * fatigue) * inv_j;
-    a(1, 2) = strength * t.shape * t.velocity_gain * fatigue * inv_j;
-    a(1, 3) = -strength * t.shape * t.velocity_gain * alpha * inv_j;
-    a(1, 4) = t.fes_Nm * inv_j;
-    a(2, 2) = -muscle_.inv_activation_tau_per_s;
-    a(3, 2) = (muscle_.one_minus_mu_min - deficit) * muscle_.inv_fatigue_tau_per_s +
-              deficit * muscle_.inv_recovery_tau_per_s;
-    a(3, 3) = -alpha * muscle_.inv_fatigue_tau_per_s - (one - alpha) * muscle_.inv_recovery_tau_per_s;
+    a(0, 1) = Scalar(1);
+    a(1, 0) = dtau.theta * inv_j;
+    a(1, 1) = dtau.omega * inv_j;
+    a(1, 2) = dtau.activation * inv_j;
+    a(1, 3) = dtau.fatigue_deficit * inv_j;
+    a(1, 4) = torques(z, k).fes_Nm * inv_j;
+    a(2, 2) = dm.activation_by_activation;
+    a(3, 2) = dm.deficit_by_activation;
+    a(3, 3) = dm.deficit_by_deficit;
     return a;
   }
 
@@ -259,26 +256,13 @@ class FatigueEstimator {
   }
 
  private:
-  struct Terms {
-    Scalar phi, shape, velocity_gain, gravity_Nm, passive_Nm, fes_Nm, flexion_stop, extension_stop;
-  };
-  // The torques of eq 1 at z, the muscle's at s = 1 (as plant.hpp computes them).
-  [[nodiscard]] Terms terms(const Vector& z) const noexcept {
-    const auto& d = m_.passive;
-    const auto& c = m_.muscle;
-    Terms t{};
-    const Scalar psi = z[estimator_index::theta] + m_.shank.theta_eq_rad;
-    t.phi = std::numbers::pi_v<Scalar> / Scalar(2) - (z[estimator_index::theta] + m_.shank.theta_eq_rad);
-    const Scalar phi_dot = -z[estimator_index::omega];
-    t.gravity_Nm = max_gravity_torque_Nm_ * std::sin(psi);
-    t.flexion_stop = std::exp(d.d4 * t.phi);
-    t.extension_stop = std::exp(d.d6 * t.phi);
-    t.passive_Nm = d.d1 * (t.phi - d.phi0_rad) + d.d2 * phi_dot + d.d3 * t.flexion_stop - d.d5 * t.extension_stop;
-    t.shape = c.c2 * t.phi * t.phi + c.c1 * t.phi + c.c0;
-    t.velocity_gain = Scalar(1) + c.c3 * phi_dot;
-    const Scalar fatigue = Scalar(1) - z[estimator_index::fatigue_deficit];
-    t.fes_Nm = t.shape * t.velocity_gain * z[estimator_index::activation] * fatigue;
-    return t;
+  [[nodiscard]] KneeTerms<Scalar> terms(const Vector& z) const noexcept {
+    return knee_terms(m_, z[estimator_index::theta], z[estimator_index::omega]);
+  }
+  // The torques of eq 1 at z, the muscle's at s = 1.
+  [[nodiscard]] TorqueBreakdown<Scalar> torques(const Vector& z, const KneeTerms<Scalar>& k) const noexcept {
+    return knee_torques(m_, max_gravity_torque_Nm_, k, z[estimator_index::activation],
+                        Scalar(1) - z[estimator_index::fatigue_deficit]);
   }
 
   static void symmetrise(Eigen::Map<Matrix>& p) noexcept {

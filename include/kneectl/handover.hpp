@@ -8,9 +8,9 @@
 
 #include <cmath>
 #include <cstdint>
-#include <numbers>
 
 #include "kneectl/parameters.hpp"
+#include "kneectl/plant.hpp"
 
 namespace kneectl {
 
@@ -43,9 +43,7 @@ struct HandoverConfig {
 template <typename Scalar>
 [[nodiscard]] inline Scalar muscle_torque_per_activation(const PlantParams<Scalar>& p, Scalar theta_rad,
                                                          Scalar theta_rate_rad_s) noexcept {
-  const Scalar phi = std::numbers::pi_v<Scalar> / Scalar(2) - (theta_rad + p.shank.theta_eq_rad);
-  const MuscleParams<Scalar>& c = p.muscle;
-  return (c.c2 * phi * phi + c.c1 * phi + c.c0) * (Scalar(1) - c.c3 * theta_rate_rad_s);
+  return recruitment_shape_Nm(p.muscle, flexion_rad(p.shank, theta_rad)) * velocity_gain(p.muscle, -theta_rate_rad_s);
 }
 
 // The actuator torque that holds the knee still at θ: gravity minus the
@@ -55,10 +53,8 @@ template <typename Scalar>
 // they are under 0.07 N·m for θ in [30°, 70°] (0.54 N·m hanging, 2 N·m straight).
 template <typename Scalar>
 [[nodiscard]] inline Scalar holding_torque_Nm(const PlantParams<Scalar>& p, Scalar theta_rad) noexcept {
-  const Scalar psi = theta_rad + p.shank.theta_eq_rad;
-  const Scalar phi = std::numbers::pi_v<Scalar> / Scalar(2) - psi;
-  const Scalar gravity = p.shank.mass_kg * p.shank.gravity_mps2 * p.shank.com_distance_m * std::sin(psi);
-  return gravity - p.passive.d1 * (phi - p.passive.phi0_rad);
+  const Scalar gravity = max_gravity_torque_Nm(p.shank) * std::sin(theta_rad + p.shank.theta_eq_rad);
+  return gravity - passive_spring_Nm(p.passive, flexion_rad(p.shank, theta_rad));
 }
 
 // Eq 3 inverted: the activation α that gives torque_Nm at θ, θ̇ and fatigue

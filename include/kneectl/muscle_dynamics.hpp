@@ -49,4 +49,21 @@ template <typename Scalar>
   return {activation_rate, deficit_rate};
 }
 
+// ∂/∂(α, δ) of the two rates above (their Jacobian; ∂α̇/∂δ = 0), shared by
+// the plant's and the estimator's Jacobians.
+template <typename Scalar>
+struct MusclePartials {
+  Scalar activation_by_activation;  // ∂α̇/∂α
+  Scalar deficit_by_activation;     // ∂δ̇/∂α
+  Scalar deficit_by_deficit;        // ∂δ̇/∂δ
+};
+
+template <typename Scalar>
+[[nodiscard]] constexpr MusclePartials<Scalar> muscle_rate_partials(const MuscleRateConstants<Scalar>& k,
+                                                                    Scalar activation, Scalar fatigue_deficit) noexcept {
+  return {-k.inv_activation_tau_per_s,
+          (k.one_minus_mu_min - fatigue_deficit) * k.inv_fatigue_tau_per_s + fatigue_deficit * k.inv_recovery_tau_per_s,
+          -activation * k.inv_fatigue_tau_per_s - (Scalar(1) - activation) * k.inv_recovery_tau_per_s};
+}
+
 }  // namespace kneectl
