@@ -12,15 +12,10 @@
 
 namespace kneectl {
 
-// Where the scheduler's fatigue comes from.
-enum class FatigueSource : std::uint8_t {
-  observer,  // the controller's model (what firmware can do)
-  plant,     // the simulated μ (the paper's choice; simulation only)
-  estimator, // the controller's fatigue estimator, corrected by θ (issue 15)
-};
-
-// The controller a loop runs: `estimator` switches the controller's
-// estimator on (ControllerConfig::estimator.enabled).
+// The controller a loop runs (FatigueSource: fatigue_source.hpp):
+// `estimator` switches the controller's estimator on
+// (ControllerConfig::estimator.enabled); with `plant` the loop hands the
+// plant's μ to each tick.
 template <typename Scalar>
 [[nodiscard]] ControllerConfig<Scalar> controller_for(ControllerConfig<Scalar> c, FatigueSource source) noexcept {
   if (source == FatigueSource::estimator) c.estimator.enabled = true;

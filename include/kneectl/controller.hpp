@@ -12,8 +12,7 @@
 #include <cstdint>
 #include <limits>
 
-#include "kneectl/fatigue_estimator.hpp"
-#include "kneectl/fatigue_observer.hpp"
+#include "kneectl/fatigue_source.hpp"
 #include "kneectl/handover.hpp"
 #include "kneectl/open_loop.hpp"
 #include "kneectl/parameters.hpp"
@@ -176,16 +175,15 @@ struct ControllerState {
   Scalar previous_error_rad = Scalar(0);
   bool has_previous_error = false;  // D = 0 until there is one (spec §4 step 2)
   Mode mode = Mode::fes;
-  HandoverPhase handover = HandoverPhase::none;  // (fields ordered to fill padding)
   Scalar previous_theta_rad = Scalar(0);  // for derivative_on: measurement
   PidState<Scalar> motor_pid{};
   PidState<Scalar> fes_pid{};
+  Scalar applied_u_fes = Scalar(0);  // held by the stimulator over missed ticks (fields ordered to fill padding)
   SchedulerState scheduler{};
   FatigueObserverState<Scalar> observer{};
-  Scalar applied_u_fes = Scalar(0);  // held by the stimulator over missed ticks
-  std::uint32_t handover_ticks_left = 0;  // of a blend's fade
+  HandoverState handover{};  // handover.hpp
   SafetyState<Scalar> safety{};
-  EstimatorStateOf<Scalar> estimator{};  // used with config.estimator.enabled only
+  EstimatorStateOf<Scalar> estimator{};  // used by the estimator source only (fatigue_source.hpp)
 };
 
 template <typename Scalar>
@@ -197,8 +195,9 @@ class HybridController {
         dt_s_(Scalar(1) / config.rate_hz),
         motor_pid_(config.motor_pid),
         fes_pid_(config.fes_pid),
-        observer_(config.observer, dt_s_, config.observer_substeps),
-        estimator_(config.model, config.estimator, dt_s_, config.observer_substeps),
+        // The fatigue source is chosen here, once.
+        fatigue_(config.estimator.enabled ? FatigueSource::estimator : FatigueSource::observer, config.observer,
+                 config.model, config.estimator, dt_s_, config.observer_substeps),
         stimulation_limit_mA_(kHasStimulationLimits ? config.stimulation.max_current_mA()
                                                     : Scalar(kProtocolMaxCurrent_mA)) {
     power_on_reset();
@@ -240,7 +239,7 @@ class HybridController {
   void power_on_reset() noexcept {
     state_ = ControllerState<Scalar>{};
     state_.mode = scheduler().initial_mode();
-    estimator_.reset(state_.estimator);
+    fatigue_.reset(state_);
   }
 
   // One control period on a bare angle: no sample counter, no missed ticks,
@@ -248,7 +247,7 @@ class HybridController {
   Command<Scalar> tick(Scalar measured_theta_rad) noexcept { return tick(sample_of(measured_theta_rad)); }
 
   // One control period with the sensor's counter, missed ticks and the stop input.
-  Command<Scalar> tick(const SensorSample<Scalar>& sample) noexcept { return tick_impl(sample, false, Scalar(0), {}); }
+  Command<Scalar> tick(const SensorSample<Scalar>& sample) noexcept { return tick_impl(sample, nullptr, {}); }
 
   // Same, but the scheduler reads `fatigue_for_scheduler` (simulation with
   // controller.fatigue_source: plant). The observer still runs and is reported.
@@ -256,7 +255,7 @@ class HybridController {
     return tick(sample_of(measured_theta_rad), fatigue_for_scheduler);
   }
   Command<Scalar> tick(const SensorSample<Scalar>& sample, Scalar fatigue_for_scheduler) noexcept {
-    return tick_impl(sample, true, fatigue_for_scheduler, {});
+    return tick_impl(sample, &fatigue_for_scheduler, {});
   }
 
   // scheduler.type open_loop (issue 21): no loop runs; `open` is this
@@ -265,11 +264,11 @@ class HybridController {
   // becomes u through the controller's eq 4 (u_of_current). Under any
   // other scheduler `open` is ignored; under open_loop, tick() gives 0 mA, 0 N m.
   Command<Scalar> tick_open_loop(const SensorSample<Scalar>& sample, const OpenLoopCommand<Scalar>& open) noexcept {
-    return tick_impl(sample, false, Scalar(0), open);
+    return tick_impl(sample, nullptr, open);
   }
   Command<Scalar> tick_open_loop(const SensorSample<Scalar>& sample, Scalar fatigue_for_scheduler,
                                  const OpenLoopCommand<Scalar>& open) noexcept {
-    return tick_impl(sample, true, fatigue_for_scheduler, open);
+    return tick_impl(sample, &fatigue_for_scheduler, open);
   }
 
   [[nodiscard]] FaultCause fault() const noexcept { return state_.safety.fault; }
@@ -327,7 +326,7 @@ class HybridController {
     state_.previous_error_rad = error_rad;
     state_.previous_theta_rad = sample.theta_rad;
     state_.has_previous_error = true;
-    state_.handover = HandoverPhase::none;
+    state_.handover.phase = HandoverPhase::none;
     return FaultCause::none;
   }
 
@@ -336,30 +335,20 @@ class HybridController {
   // [μ_min, 1] and the activation in [0, 1].
   // With the estimator, μ̂ is its estimate, and seeding sets its μ̂ and α̂
   // (taken as known: their variances are zeroed; the strength is kept).
-  [[nodiscard]] Scalar fatigue_estimate() const noexcept {
-    return config_.estimator.enabled ? state_.estimator.fatigue() : state_.observer.fatigue();
-  }
+  [[nodiscard]] Scalar fatigue_estimate() const noexcept { return fatigue_.fatigue(state_); }
   bool seed_fatigue_estimate(Scalar fatigue, Scalar activation = Scalar(0)) noexcept {
     if (!(fatigue >= config_.observer.mu_min && fatigue <= Scalar(1) && activation >= Scalar(0) &&
           activation <= Scalar(1)))
       return false;
-    state_.observer.fatigue_deficit = Scalar(1) - fatigue;
-    state_.observer.activation = activation;
-    estimator_.seed(state_.estimator, fatigue, activation);
+    fatigue_.seed(state_, fatigue, activation);
     return true;
   }
 
   // σ of μ̂ (NaN with the observer: it has no uncertainty estimate), and the
   // estimator's strength scale s with its σ (1 and NaN with the observer).
-  [[nodiscard]] Scalar fatigue_std() const noexcept {
-    return config_.estimator.enabled ? state_.estimator.fatigue_std() : std::numeric_limits<Scalar>::quiet_NaN();
-  }
-  [[nodiscard]] Scalar strength_estimate() const noexcept {
-    return config_.estimator.enabled ? state_.estimator.strength() : Scalar(1);
-  }
-  [[nodiscard]] Scalar strength_std() const noexcept {
-    return config_.estimator.enabled ? state_.estimator.strength_std() : std::numeric_limits<Scalar>::quiet_NaN();
-  }
+  [[nodiscard]] Scalar fatigue_std() const noexcept { return fatigue_.fatigue_std(state_); }
+  [[nodiscard]] Scalar strength_estimate() const noexcept { return fatigue_.strength(state_); }
+  [[nodiscard]] Scalar strength_std() const noexcept { return fatigue_.strength_std(state_); }
 
  private:
   static SensorSample<Scalar> sample_of(Scalar theta_rad) noexcept {
@@ -368,136 +357,198 @@ class HybridController {
     return s;
   }
 
-  Command<Scalar> tick_impl(const SensorSample<Scalar>& sample, bool external_fatigue, Scalar fatigue_for_scheduler,
+  // One control period (spec §4), as its stages. `plant_fatigue`, when
+  // given, is the μ the scheduler reads this tick (FatigueSource::plant).
+  Command<Scalar> tick_impl(const SensorSample<Scalar>& sample, const Scalar* plant_fatigue,
                             const OpenLoopCommand<Scalar>& open) noexcept {
-    // 0. missed ticks: time moves on, and the muscle had the held stimulation
-    // (bounded catch-up; more than max_missed_ticks is a fault below).
-    const std::uint32_t elapsed = SafetySupervisor<Scalar>::elapsed_ticks(sample);
-    const std::uint32_t catch_up = std::min(sample.missed_ticks, kMaxCatchUpTicks);
-    if (config_.estimator.enabled) {
-      // The plant had the held commands over the missed periods (one
-      // prediction over the whole span, bounded like the observer's).
-      if (catch_up > 0)
-        estimator_.predict(state_.estimator, state_.safety.applied_torque_Nm, state_.applied_u_fes, catch_up);
-    } else {
-      for (std::uint32_t i = 0; i < catch_up; ++i) advance_observer(state_.applied_u_fes);
-    }
-    state_.tick += sample.missed_ticks;
-    const Scalar dt_s = sample.missed_ticks == 0 ? dt_s_ : dt_s_ * static_cast<Scalar>(elapsed);
-
     const SafetySupervisor<Scalar> supervisor = this->supervisor();
-    const bool blend = config_.handover.type == HandoverType::blend;
+    Stage t{};
+    t.blend = handover().blend();
+    t.open_loop = config_.scheduler.type == SchedulerType::open_loop;
+    t.elapsed = SafetySupervisor<Scalar>::elapsed_ticks(sample);
+    // 0. missed ticks
+    t.dt_s = catch_up(sample, t.elapsed);
     Command<Scalar> cmd{};
     cmd.tick = state_.tick;
-
-    // 1. the supervisor looks at the sample first; then reference and error.
-    //    A finite sample's θ is the last fresh one: a repeated counter's own
-    //    θ never reaches a loop (the supervisor faults it if it differs).
-    const bool measurement_ok = std::isfinite(sample.theta_rad);
-    if (!measurement_ok) cmd.status |= status::measurement_not_finite;
-    cmd.status |= supervisor.check_sample(state_.safety, sample, state_.tick);
-    const Scalar theta_rad = measurement_ok ? state_.safety.last_theta_rad : sample.theta_rad;
-    cmd.reference_rad = reference_now();  // t_k = k / rate (spec §1)
-    cmd.error_rad = cmd.reference_rad - theta_rad;
-    if (config_.estimator.enabled) {
-      // μ̂ at t_k with θ_k taken in, unless a fault is latched (a sample the
-      // supervisor faults, a spike or a stale counter, must not reach the
-      // filter; while faulted it only predicts). Any non-finite number in the estimate or its
-      // covariance shows as a NaN μ̂, which the supervisor latches.
-      if (!state_.safety.faulted()) estimator_.correct(state_.estimator, theta_rad);
-      const bool finite = state_.estimator.finite();
-      cmd.fatigue_estimate = finite ? state_.estimator.fatigue() : std::numeric_limits<Scalar>::quiet_NaN();
-      cmd.fatigue_std = finite ? state_.estimator.fatigue_std() : std::numeric_limits<Scalar>::quiet_NaN();
+    // 1. sample check, reference, error
+    check_sample(supervisor, sample, t, cmd);
+    // 2. fatigue update
+    const Scalar scheduler_fatigue = update_fatigue(supervisor, t.theta_rad, plant_fatigue, cmd);
+    // 3. derivatives
+    loop_rates(t, cmd.error_rad);
+    // 4. mode (scheduler, open-loop table, stimulator take-over)
+    t.takeover = motor_takes_over();
+    const Mode mode = choose_mode(scheduler_fatigue, open, t, cmd);
+    HandoverModel<Scalar> m{};  // the patient model, when a blend, the feed-forward or a take-over asks for it
+    if ((t.blend || config_.handover.feedforward || t.takeover) && t.measurement_ok)
+      m = model(t.theta_rad, t.theta_rate, cmd, t.blend || t.takeover);
+    // 5. a switch of actuator starts the incoming loop
+    switch_actuator(mode, m, t, cmd);
+    SafeOutput<Scalar> out{};
+    if (!state_.safety.faulted()) {
+      Scalar torque_Nm = Scalar(0);
+      Scalar u_fes = Scalar(0);
+      run_loops(supervisor, mode, open, m, t, cmd, torque_Nm, u_fes);  // 6. loops
+      hand_over(m, cmd, torque_Nm, u_fes);                             // 7. hand-over
+      out = limit(supervisor, torque_Nm, u_fes, t, cmd);               // 8. supervisor
     } else {
-      cmd.fatigue_estimate = state_.observer.fatigue();
-      cmd.fatigue_std = std::numeric_limits<Scalar>::quiet_NaN();
+      out = supervisor.safe_output(state_.safety);  // faulted: the safe state, nothing integrates
     }
-    if (!external_fatigue) fatigue_for_scheduler = cmd.fatigue_estimate;
+    // 9. command, and the fatigue model follows it
+    command(out, t, cmd);
+    return cmd;
+  }
+
+  // What one tick's stages hand on to the next (tick_impl). Never passed
+  // out of line, so it lives in registers.
+  struct Stage {
+    std::uint32_t elapsed;     // periods since the last tick that ran
+    Scalar dt_s;               // their span
+    bool blend;                // handover.type blend
+    bool open_loop;            // scheduler.type open_loop: a table, not the loops, gives the command
+    bool measurement_ok;       // θ finite
+    bool takeover;             // a failed stimulator: the motor alone (motor_takes_over)
+    Scalar theta_rad;          // the θ the loops use
+    Scalar theta_rate;         // dθ/dt, unfiltered (0 without a previous sample)
+    Scalar motor_rate;         // each loop's D input
+    Scalar fes_rate;
+  };
+
+  // 0. Missed ticks: time moves on, and the muscle had the held stimulation
+  // (bounded catch-up; more than max_missed_ticks is a fault at the sample
+  // check). Returns the span this tick's derivative and integrals cover.
+  Scalar catch_up(const SensorSample<Scalar>& sample, std::uint32_t elapsed) noexcept {
+    fatigue_.catch_up(state_, std::min(sample.missed_ticks, kMaxCatchUpTicks), state_.safety.applied_torque_Nm,
+                      state_.applied_u_fes);
+    state_.tick += sample.missed_ticks;
+    return sample.missed_ticks == 0 ? dt_s_ : dt_s_ * static_cast<Scalar>(elapsed);
+  }
+
+  // 1. The supervisor looks at the sample first, then come the reference
+  // (t_k = k / rate, spec §1) and the error. A finite sample's θ is the last
+  // fresh one: a repeated counter's own θ never reaches a loop (the
+  // supervisor faults it if it differs).
+  void check_sample(const SafetySupervisor<Scalar>& supervisor, const SensorSample<Scalar>& sample, Stage& t,
+                    Command<Scalar>& cmd) noexcept {
+    t.measurement_ok = std::isfinite(sample.theta_rad);
+    if (!t.measurement_ok) cmd.status |= status::measurement_not_finite;
+    cmd.status |= supervisor.check_sample(state_.safety, sample, state_.tick);
+    t.theta_rad = t.measurement_ok ? state_.safety.last_theta_rad : sample.theta_rad;
+    cmd.reference_rad = reference_now();
+    cmd.error_rad = cmd.reference_rad - t.theta_rad;
+  }
+
+  // 2. μ̂ at t_k from the source chosen at configuration (after the sample
+  // check, so a faulted sample never reaches the estimator); a non-finite μ̂
+  // is a fault. Returns the μ the scheduler reads.
+  Scalar update_fatigue(const SafetySupervisor<Scalar>& supervisor, Scalar theta_rad, const Scalar* plant_fatigue,
+                        Command<Scalar>& cmd) noexcept {
+    const FatigueReading<Scalar> f = fatigue_.read(state_, theta_rad, state_.safety.faulted(), plant_fatigue);
+    cmd.fatigue_estimate = f.fatigue;
+    cmd.fatigue_std = f.fatigue_std;
     supervisor.check_estimate(state_.safety, cmd.fatigue_estimate, state_.tick);
+    return f.for_scheduler;
+  }
 
-    // 2. shared derivative; a bad sample is skipped so it cannot poison the next one.
-    //    Each loop's D input (de/dt or −dθ/dt, filtered) advances every tick, active or not.
-    Scalar error_rate = Scalar(0), theta_rate = Scalar(0);
-    if (measurement_ok && state_.has_previous_error) {
-      error_rate = (cmd.error_rad - state_.previous_error_rad) / dt_s;
-      theta_rate = (theta_rad - state_.previous_theta_rad) / dt_s;
+  // 3. The shared derivative, and each loop's D input (de/dt or −dθ/dt,
+  // filtered), which advances every tick, its loop active or not. A bad
+  // sample is skipped so it cannot poison the next one.
+  void loop_rates(Stage& t, Scalar error_rad) noexcept {
+    Scalar error_rate = Scalar(0);
+    t.theta_rate = Scalar(0);
+    if (t.measurement_ok && state_.has_previous_error) {
+      error_rate = (error_rad - state_.previous_error_rad) / t.dt_s;
+      t.theta_rate = (t.theta_rad - state_.previous_theta_rad) / t.dt_s;
     }
-    Scalar motor_rate = error_rate, fes_rate = error_rate;
-    if (measurement_ok) {
-      motor_rate = motor_pid_.derivative_rate(state_.motor_pid, error_rate, theta_rate, dt_s);
-      fes_rate = fes_pid_.derivative_rate(state_.fes_pid, error_rate, theta_rate, dt_s);
+    t.motor_rate = error_rate;
+    t.fes_rate = error_rate;
+    if (t.measurement_ok) {
+      t.motor_rate = motor_pid_.derivative_rate(state_.motor_pid, error_rate, t.theta_rate, t.dt_s);
+      t.fes_rate = fes_pid_.derivative_rate(state_.fes_pid, error_rate, t.theta_rate, t.dt_s);
     }
+  }
 
-    // 3. scheduler (time runs on while faulted)
-    ScheduleDecision decision = scheduler().decide(state_.scheduler, state_.tick, fatigue_for_scheduler);
-    const bool open_loop = config_.scheduler.type == SchedulerType::open_loop;
-    // Reported only: the motor when the table drives the motor and not the muscle.
-    if (open_loop && !(open.current_mA > Scalar(0)) && open.motor_torque_Nm != Scalar(0)) decision.mode = Mode::motor;
-    // A failed stimulator under motor_takes_over: the motor alone, whatever
-    // the scheduler says (its clock runs on).
-    const bool takeover = motor_takes_over();
-    if (takeover) {
+  // 4. The actuator: the scheduler's (its clock runs on while faulted). An
+  // open-loop table that drives the motor and not the muscle reports the
+  // motor; a failed stimulator under motor_takes_over leaves the motor
+  // alone, whatever the scheduler says.
+  Mode choose_mode(Scalar fatigue, const OpenLoopCommand<Scalar>& open, const Stage& t,
+                   Command<Scalar>& cmd) noexcept {
+    ScheduleDecision decision = scheduler().decide(state_.scheduler, state_.tick, fatigue);
+    if (t.open_loop && !(open.current_mA > Scalar(0)) && open.motor_torque_Nm != Scalar(0)) decision.mode = Mode::motor;
+    if (t.takeover) {
       decision.mode = Mode::motor;
       cmd.status |= status::degraded;
     }
     cmd.mode = decision.mode;
     cmd.stage = decision.stage;
+    return decision.mode;
+  }
 
-    // The patient model (handover.hpp), only when a blend or the
-    // feed-forward asks for it: N·m per unit u at this θ, θ̇ and μ̂, the
-    // muscle's estimated torque (observer's α̂) and the feed-forward.
-    Model m{};
-    if ((blend || config_.handover.feedforward || takeover) && measurement_ok)
-      m = model(theta_rad, theta_rate, cmd, blend || takeover);
-
-    // 4. transfer on the incoming loop; a blend starts it bumplessly instead
-    const bool changed = decision.mode != state_.mode;
+  // 5. A switch of actuator: the incoming loop takes over by the transfer
+  // policy, or a blend (handover.hpp) or a take-over starts it bumplessly
+  // from what the knee gets now.
+  void switch_actuator(Mode mode, const HandoverModel<Scalar>& m, const Stage& t, Command<Scalar>& cmd) noexcept {
+    const bool changed = mode != state_.mode;
     if (changed) {
       cmd.status |= status::mode_changed;
-      if (!blend && !takeover) Pid<Scalar>::transfer(incoming_state(decision.mode), config_.transfer);
-      state_.mode = decision.mode;
+      if (!t.blend && !t.takeover) Pid<Scalar>::transfer(incoming_state(mode), config_.transfer);
+      state_.mode = mode;
     }
-    if (blend && !open_loop && !takeover) start_handover(changed, m, cmd.error_rad, motor_rate, fes_rate, dt_s);
-    if (takeover && !state_.safety.takeover_started) start_takeover(m, cmd.error_rad, motor_rate, dt_s);
+    if (t.blend && !t.open_loop && !t.takeover) start_handover(changed, m, cmd.error_rad, t);
+    if (t.takeover && !state_.safety.takeover_started) start_takeover(m, cmd.error_rad, t.motor_rate, t.dt_s);
+  }
 
-    // 5. the leading loop only (both during a blend), then the supervisor's
-    // limits; nothing integrates while faulted
-    SafeOutput<Scalar> out{};
-    if (!state_.safety.faulted()) {
-      Scalar torque_Nm = Scalar(0);
-      Scalar u_fes = Scalar(0);
-      if (open_loop) {
-        torque_Nm = open.motor_torque_Nm;
-        // A failed stimulator gets no current, whatever the table says.
-        u_fes = takeover ? Scalar(0) : u_of_current(config_.stimulator, open.current_mA);
-      } else if (decision.mode == Mode::motor && state_.handover != HandoverPhase::to_fes) {
-        // The anti-windup sees the window the supervisor will apply; the
-        // supervisor itself applies it (and says so in the status bits).
-        const PidTerms<Scalar> y = motor_pid_.update(state_.motor_pid, cmd.error_rad, motor_rate, dt_s,
-                                                     supervisor.torque_window(state_.safety, elapsed));
-        // A blend's motor gives what the muscle does not (yet, or any more).
-        torque_Nm = own_limits(config_.motor_pid, y.unclamped + (m.ff_Nm - m.muscle_Nm));
-      } else {
-        const PidTerms<Scalar> y =
-            fes_pid_.update(state_.fes_pid, cmd.error_rad, fes_rate, dt_s, supervisor.stimulation_window());
-        u_fes = own_limits(config_.fes_pid, y.unclamped + m.ff_u);
-        if (y.output != y.unclamped) cmd.status |= status::fes_saturated;
-      }
-      if (state_.handover != HandoverPhase::none) {
-        fade_outgoing(m, torque_Nm, u_fes);
-        cmd.status |= status::handover;
-      }
-      out = supervisor.limit(state_.safety, torque_Nm, u_fes, theta_rad, elapsed, state_.tick);
-      if (state_.safety.fault == FaultCause::output_not_finite) cmd.status |= status::output_not_finite;
-      // (Without the limits, a failed stimulator's 0 mA is the motor branch's
-      // u = 0 above; limit_stimulation() only says it again.)
-      if (kHasStimulationLimits && !state_.safety.faulted()) limit_stimulation(out, elapsed);
+  // 6. The leading loop only (nothing integrates while faulted), or the
+  // open-loop table's command. Its torque or u, before the supervisor.
+  void run_loops(const SafetySupervisor<Scalar>& supervisor, Mode mode, const OpenLoopCommand<Scalar>& open,
+                 const HandoverModel<Scalar>& m, const Stage& t, Command<Scalar>& cmd, Scalar& torque_Nm,
+                 Scalar& u_fes) noexcept {
+    if (t.open_loop) {
+      torque_Nm = open.motor_torque_Nm;
+      // A failed stimulator gets no current, whatever the table says.
+      u_fes = t.takeover ? Scalar(0) : u_of_current(config_.stimulator, open.current_mA);
+    } else if (mode == Mode::motor && state_.handover.phase != HandoverPhase::to_fes) {
+      // The anti-windup sees the window the supervisor will apply; the
+      // supervisor itself applies it (and says so in the status bits).
+      const PidTerms<Scalar> y = motor_pid_.update(state_.motor_pid, cmd.error_rad, t.motor_rate, t.dt_s,
+                                                   supervisor.torque_window(state_.safety, t.elapsed));
+      // A blend's motor gives what the muscle does not (yet, or any more).
+      torque_Nm = own_limits(config_.motor_pid, y.unclamped + (m.ff_Nm - m.muscle_Nm));
     } else {
-      out = supervisor.safe_output(state_.safety);
+      const PidTerms<Scalar> y =
+          fes_pid_.update(state_.fes_pid, cmd.error_rad, t.fes_rate, t.dt_s, supervisor.stimulation_window());
+      u_fes = own_limits(config_.fes_pid, y.unclamped + m.ff_u);
+      if (y.output != y.unclamped) cmd.status |= status::fes_saturated;
     }
-    if (measurement_ok) {
+  }
+
+  // 7. During a hand-over both actuators drive: the outgoing one's share
+  // fades (handover.hpp).
+  void hand_over(const HandoverModel<Scalar>& m, Command<Scalar>& cmd, Scalar& torque_Nm, Scalar& u_fes) noexcept {
+    if (state_.handover.phase == HandoverPhase::none) return;
+    handover().fade(state_.handover, state_.mode, m, state_.applied_u_fes, torque_Nm, u_fes);
+    cmd.status |= status::handover;
+  }
+
+  // 8. The supervisor's limits on what the loops ask, then the pulse limits
+  // (without them, a failed stimulator's 0 mA is the motor branch's u = 0
+  // above; limit_stimulation() only says it again).
+  SafeOutput<Scalar> limit(const SafetySupervisor<Scalar>& supervisor, Scalar torque_Nm, Scalar u_fes,
+                           const Stage& t, Command<Scalar>& cmd) noexcept {
+    SafeOutput<Scalar> out = supervisor.limit(state_.safety, torque_Nm, u_fes, t.theta_rad, t.elapsed, state_.tick);
+    if (state_.safety.fault == FaultCause::output_not_finite) cmd.status |= status::output_not_finite;
+    if (kHasStimulationLimits && !state_.safety.faulted()) limit_stimulation(out, t.elapsed);
+    return out;
+  }
+
+  // 9. The command is what the supervisor let through; the derivative's
+  // memory takes this sample (a good one only), and the fatigue model
+  // follows the commands actually given.
+  void command(const SafeOutput<Scalar>& out, const Stage& t, Command<Scalar>& cmd) noexcept {
+    if (t.measurement_ok) {
       state_.previous_error_rad = cmd.error_rad;
-      state_.previous_theta_rad = theta_rad;
+      state_.previous_theta_rad = t.theta_rad;
       state_.has_previous_error = true;
     }
     cmd.motor_torque_Nm = out.motor_torque_Nm;
@@ -505,13 +556,9 @@ class HybridController {
     cmd.current_mA = out.current_mA;
     cmd.status |= out.status;
     cmd.fault = state_.safety.fault;
-
-    // 6. the observer (or the estimator) follows the commands actually given
-    if (config_.estimator.enabled) estimator_.predict(state_.estimator, cmd.motor_torque_Nm, cmd.u_fes);
-    else advance_observer(cmd.u_fes);
+    fatigue_.follow(state_, cmd.motor_torque_Nm, cmd.u_fes);
     state_.applied_u_fes = cmd.u_fes;
     ++state_.tick;
-    return cmd;
   }
 
   // The reference at this tick; one out-of-line copy for both callers (firmware flash).
@@ -519,32 +566,15 @@ class HybridController {
     return reference_at_tick(config_.reference, state_.tick, config_.rate_hz);
   }
 
-  // One call site for the observer's RK4 (it is the tick's largest part), so
-  // the missed-tick catch-up does not inline a second copy into firmware flash.
-  [[gnu::noinline]] void advance_observer(Scalar u_fes) noexcept { observer_.advance(state_.observer, u_fes); }
-
-
-  // The patient model's figures for one tick (see tick_impl).
-  struct Model {
-    Scalar per_u_Nm, inv_per_u, muscle_Nm, ff_Nm, ff_u;
-  };
-  // Out of line (firmware flash): only a blend, the feed-forward or a take-over call it.
-  // `muscle`: estimate the muscle's torque too (a blend, a take-over).
-  [[gnu::noinline]] Model model(Scalar theta_rad, Scalar theta_rate, const Command<Scalar>& cmd,
-                                bool muscle) const noexcept {
-    Model m{};
-    // The estimator's patient is s times the model's, its α̂ its own.
-    const bool estimated = config_.estimator.enabled;
-    m.per_u_Nm = muscle_torque_per_activation(config_.model, theta_rad, theta_rate) * cmd.fatigue_estimate;
-    if (estimated) m.per_u_Nm *= state_.estimator.strength();
-    if (m.per_u_Nm > Scalar(1e-3)) m.inv_per_u = Scalar(1) / m.per_u_Nm;
-    if (muscle)
-      m.muscle_Nm = m.per_u_Nm * (estimated ? state_.estimator.activation() : state_.observer.activation);
-    if (config_.handover.feedforward) {
-      m.ff_Nm = holding_torque_Nm(config_.model, cmd.reference_rad);
-      m.ff_u = m.ff_Nm * m.inv_per_u;
-    }
-    return m;
+  // The patient model (handover.hpp) at this tick, from the fatigue
+  // source's μ̂, α̂ and strength. Out of line (firmware flash): only a blend,
+  // the feed-forward or a take-over call it. `muscle`: estimate the
+  // muscle's torque too (a blend, a take-over).
+  [[gnu::noinline]] HandoverModel<Scalar> model(Scalar theta_rad, Scalar theta_rate, const Command<Scalar>& cmd,
+                                                bool muscle) const noexcept {
+    return handover_model(config_.model, config_.handover.feedforward, muscle, theta_rad, theta_rate,
+                          cmd.reference_rad, cmd.fatigue_estimate, fatigue_.strength(state_),
+                          fatigue_.activation(state_));
   }
 
   // Pid::initialise_output (one call site in tick_impl, for flash).
@@ -553,60 +583,28 @@ class HybridController {
     pid.initialise_output(state, target, error_rad, error_rate, dt_s);
   }
 
-  // Step 4 of a blend (docs/model.md section 10). What both actuators give the knee
-  // now, estimated, is what the incoming loop starts from (bumpless; the FES
-  // loop's part is clamped to its [0, 1] first).
-  void start_handover(bool changed, const Model& m, Scalar error_rad, Scalar motor_rate, Scalar fes_rate,
-                      Scalar dt_s) noexcept {
-    const Scalar total_Nm = state_.safety.applied_torque_Nm + m.muscle_Nm;
-    const bool to_motor = changed && state_.mode == Mode::motor;  // FES→motor (fatigue): at once, the stimulation fades
-    if (changed) state_.handover_ticks_left = ticks_of(config_.handover.fade_s);
-    // Motor→FES: preactivate_s before a boundary that ends a motor phase, or
-    // at the switch; a pre-activation's FES loop carries on through the switch.
-    const std::uint64_t to_boundary = scheduler().ticks_to_forced_fes(state_.tick);
-    const bool to_fes = state_.handover != HandoverPhase::to_fes &&
-                        (changed || (state_.mode == Mode::motor && to_boundary > 0 &&
-                                     to_boundary <= ticks_of(config_.handover.preactivate_s)));
-    if (!to_motor && !to_fes) return;
-    const bool motor = to_motor;
+  // A blend's start (handover.hpp decides when and which actuator leads):
+  // the incoming loop starts from what both actuators give the knee now.
+  void start_handover(bool changed, const HandoverModel<Scalar>& m, Scalar error_rad, const Stage& t) noexcept {
+    const HandoverPhase phase =
+        handover().start(state_.handover, changed, state_.mode, scheduler().ticks_to_forced_fes(state_.tick));
+    if (phase == HandoverPhase::none) return;
+    const bool motor = phase == HandoverPhase::to_motor;
     start_loop(motor ? motor_pid_ : fes_pid_, motor ? state_.motor_pid : state_.fes_pid,
-               motor ? total_Nm - m.ff_Nm : total_Nm * m.inv_per_u - m.ff_u, error_rad, motor ? motor_rate : fes_rate,
-               dt_s);
-    state_.handover = motor ? HandoverPhase::to_motor : HandoverPhase::to_fes;
-  }
-
-  // Step 5 of a blend: the outgoing actuator's share, weight 1 during
-  // pre-activation and (F − k)/F at the switch + k ticks (F = fade ticks);
-  // at weight 0 the hand-over is over.
-  void fade_outgoing(const Model& m, Scalar& torque_Nm, Scalar& u_fes) noexcept {
-    const std::uint32_t fade_ticks = ticks_of(config_.handover.fade_s);
-    const Scalar left = static_cast<Scalar>(state_.handover_ticks_left);
-    if (state_.handover == HandoverPhase::to_fes) {
-      // The motor fills the muscle's activation lag: u·(N·m per u) − τ̂_ke.
-      const Scalar weight = state_.mode == Mode::motor ? Scalar(1)
-                            : fade_ticks > 0          ? left / static_cast<Scalar>(fade_ticks)
-                                                      : Scalar(0);
-      torque_Nm = weight * (u_fes * m.per_u_Nm - m.muscle_Nm);
-      if (state_.mode == Mode::motor) return;  // pre-activation: the fade has not begun
-    } else {
-      // u_{S+k} = u_{S−1} (F − k)/F, as a ratio of the last applied u.
-      u_fes = state_.handover_ticks_left >= fade_ticks ? (fade_ticks > 0 ? state_.applied_u_fes : Scalar(0))
-                                                       : state_.applied_u_fes * left / (left + Scalar(1));
-    }
-    if (state_.handover_ticks_left == 0) state_.handover = HandoverPhase::none;
-    else --state_.handover_ticks_left;
+               Handover<Scalar>::incoming_target(phase, m, state_.safety.applied_torque_Nm), error_rad,
+               motor ? t.motor_rate : t.fes_rate, t.dt_s);
   }
 
   // The first tick of a take-over. As a blend's FES→motor hand-over: the
   // motor loop starts from what both actuators give the knee now (the
   // muscle's part estimated from α̂), and the motor then gives what the
-  // decaying muscle no longer does (the model's muscle term in step 5). No
+  // decaying muscle no longer does (the model's muscle term in run_loops). No
   // fade: stimulation is 0 at once. Cold and out of line: once per session.
-  [[gnu::noinline, gnu::cold]] void start_takeover(const Model& m, Scalar error_rad, Scalar motor_rate,
+  [[gnu::noinline, gnu::cold]] void start_takeover(const HandoverModel<Scalar>& m, Scalar error_rad, Scalar motor_rate,
                                                    Scalar dt_s) noexcept {
     start_loop(motor_pid_, state_.motor_pid, state_.safety.applied_torque_Nm + m.muscle_Nm - m.ff_Nm, error_rad,
                motor_rate, dt_s);
-    state_.handover = HandoverPhase::none;
+    state_.handover.phase = HandoverPhase::none;
     state_.safety.takeover_started = true;
   }
 
@@ -639,10 +637,7 @@ class HybridController {
     return SafetySupervisor<Scalar>(config_.safety, config_.stimulator, dt_s_);
   }
 
-  // Whole ticks of a window in seconds (validated to [0, 60] s), rounded.
-  [[nodiscard]] std::uint32_t ticks_of(Scalar seconds) const noexcept {
-    return static_cast<std::uint32_t>(seconds * config_.rate_hz + Scalar(0.5));
-  }
+  [[nodiscard]] Handover<Scalar> handover() const noexcept { return Handover<Scalar>(config_.handover, config_.rate_hz); }
 
   PidState<Scalar>& incoming_state(Mode mode) noexcept {
     return mode == Mode::motor ? state_.motor_pid : state_.fes_pid;
@@ -658,8 +653,7 @@ class HybridController {
   Scalar dt_s_;
   Pid<Scalar> motor_pid_;
   Pid<Scalar> fes_pid_;
-  FatigueObserver<Scalar> observer_;
-  EstimatorOf<Scalar> estimator_;
+  FatigueTracker<Scalar> fatigue_;  // the observer or the estimator, chosen at construction
   Scalar stimulation_limit_mA_;  // StimulationConfig::max_current_mA(), computed once (a square root)
   // The scheduler and the supervisor are built from config_ where they are
   // used (cheap: a copy and one division), so their configs are not held twice.

@@ -5,6 +5,8 @@
 #include "kneectl/controller.hpp"
 #include "kneectl/fatigue_estimator.hpp"
 #include "kneectl/fatigue_observer.hpp"
+#include "kneectl/fatigue_source.hpp"
+#include "kneectl/handover.hpp"
 #include "kneectl/muscle_dynamics.hpp"
 #include "kneectl/parameters.hpp"
 #include "kneectl/pdt_scheduler.hpp"
