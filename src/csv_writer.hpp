@@ -15,7 +15,9 @@
 namespace kneectl {
 
 // The CSV's columns (spec §7), in order, one line each: X(name with its unit,
-// C++ type, value). This list is the only place the columns are written out:
+// C++ type, value), each ending in a backslash, so a new column is one added
+// line (last, above the closing comment). This list is the only place the
+// columns are written out:
 // kCsvHeader, CsvRow, make_csv_row(), CsvWriter::write_row() and the Python
 // module's arrays are all expanded from it. Doubles are written in the
 // shortest form that reads back to the same double, whole numbers as
@@ -43,7 +45,8 @@ namespace kneectl {
   X(stage, std::uint64_t, c.stage)                                                  \
   X(status, std::uint32_t, c.status) /* Command::status bits (docs/safety.md) */    \
   X(fault, int, static_cast<int>(c.fault)) /* 0, or the latched FaultCause code */  \
-  X(fatigue_std, double, c.fatigue_std) /* σ of fatigue_estimate; NaN with the observer */
+  X(fatigue_std, double, c.fatigue_std) /* σ of fatigue_estimate; NaN with the observer */ \
+  /* a new column is one line above this one */
 
 #define KNEECTL_CSV_HEADER_CELL(name, type, value) "," #name
 #define KNEECTL_CSV_COUNT_ONE(name, type, value) +1
