@@ -4,7 +4,7 @@ find_package(CLI11 2.1 REQUIRED)
 add_executable(knee_sim knee_sim.cpp)
 target_link_libraries(knee_sim PRIVATE kneectl::sim CLI11::CLI11 kneectl_warnings)
 target_compile_definitions(knee_sim PRIVATE KNEECTL_VERSION="${PROJECT_VERSION}")
-# The CVODE integrator (src/cvode_stepper.*) is optional until its target exists.
+# The CVODE integrator (src/sim/cvode_stepper.*) is optional until its target exists.
 if(TARGET kneectl_cvode)
   target_link_libraries(knee_sim PRIVATE kneectl_cvode)
   target_compile_definitions(knee_sim PRIVATE KNEECTL_HAVE_CVODE=1)
@@ -12,10 +12,10 @@ endif()
 
 # knee_tune: one loop's gains by NLopt (docs/tuning.md). Built when NLopt is
 # installed (Debian libnlopt-cxx-dev, scripts/install_deps.sh); the tuning
-# library is src/tuning.* and lives here because only knee_tune and its tests use it.
+# library is src/sim/tuning.* and lives here because only knee_tune and its tests use it.
 find_package(NLopt CONFIG QUIET)
 if(NLopt_FOUND AND TARGET NLopt::nlopt)
-  add_library(kneectl_tuning STATIC ${PROJECT_SOURCE_DIR}/src/tuning.cpp ${PROJECT_SOURCE_DIR}/src/tuning.hpp)
+  add_library(kneectl_tuning STATIC ${PROJECT_SOURCE_DIR}/src/sim/tuning.cpp ${PROJECT_SOURCE_DIR}/src/sim/tuning.hpp)
   target_link_libraries(kneectl_tuning PUBLIC kneectl::sim NLopt::nlopt PRIVATE kneectl_warnings)
   add_executable(knee_tune knee_tune.cpp)
   target_link_libraries(knee_tune PRIVATE kneectl_tuning CLI11::CLI11 kneectl_warnings)
@@ -37,11 +37,11 @@ target_compile_definitions(knee_rt PRIVATE KNEECTL_VERSION="${PROJECT_VERSION}")
 
 # knee_fit: a patient's plant parameters from recorded trials by Ceres
 # Solver (Debian libceres-dev, scripts/install_deps.sh; issue 21,
-# docs/identification.md). The fitting library is src/fit.* (also in the
+# docs/identification.md). The fitting library is src/sim/fit.* (also in the
 # Python module as kneectl.fit).
 find_package(Ceres CONFIG QUIET)
 if(Ceres_FOUND)
-  add_library(kneectl_fit STATIC ${PROJECT_SOURCE_DIR}/src/fit.cpp ${PROJECT_SOURCE_DIR}/src/fit.hpp)
+  add_library(kneectl_fit STATIC ${PROJECT_SOURCE_DIR}/src/sim/fit.cpp ${PROJECT_SOURCE_DIR}/src/sim/fit.hpp)
   target_include_directories(kneectl_fit PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(kneectl_fit PUBLIC kneectl::sim PRIVATE Ceres::ceres kneectl_warnings)
   add_executable(knee_fit knee_fit.cpp)

@@ -12,8 +12,8 @@
 #include <string_view>
 #include <vector>
 
-#include "config_loader.hpp"
-#include "text_format.hpp"
+#include "config/config_loader.hpp"
+#include "config/text_format.hpp"
 
 #ifndef KNEECTL_VERSION
 #define KNEECTL_VERSION "unknown"

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "cli_support.hpp"
-#include "config_loader.hpp"
-#include "fit.hpp"
+#include "config/config_loader.hpp"
+#include "sim/fit.hpp"
 
 namespace {
 

@@ -49,11 +49,11 @@
 #include "cli_support.hpp"
 #include "device/sciencemode4_driver.hpp"
 #include "device/serial_port.hpp"
-#include "config_loader.hpp"
-#include "csv_writer.hpp"
+#include "config/config_loader.hpp"
+#include "sim/csv_writer.hpp"
 #include "kneectl/closed_loop.hpp"
-#include "run_scenario.hpp"
-#include "scenario_config.hpp"
+#include "sim/run_scenario.hpp"
+#include "config/scenario_config.hpp"
 
 namespace {
 

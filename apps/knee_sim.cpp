@@ -25,14 +25,14 @@
 #include <vector>
 
 #include "cli_support.hpp"
-#include "config_loader.hpp"
-#include "csv_writer.hpp"
+#include "config/config_loader.hpp"
+#include "sim/csv_writer.hpp"
 #include "kneectl/closed_loop.hpp"
 #include "kneectl/params_blob.h"
-#include "params_export.hpp"
-#include "run_metrics.hpp"
-#include "run_scenario.hpp"
-#include "scenario_config.hpp"
+#include "capi/params_export.hpp"
+#include "sim/run_metrics.hpp"
+#include "sim/run_scenario.hpp"
+#include "config/scenario_config.hpp"
 
 namespace {
 

@@ -24,8 +24,8 @@
 #include <vector>
 
 #include "cli_support.hpp"
-#include "config_loader.hpp"
-#include "sweep.hpp"
+#include "config/config_loader.hpp"
+#include "sim/sweep.hpp"
 
 namespace {
 

@@ -22,9 +22,9 @@
 #include <vector>
 
 #include "cli_support.hpp"
-#include "config_loader.hpp"
-#include "scenario_config.hpp"
-#include "tuning.hpp"
+#include "config/config_loader.hpp"
+#include "config/scenario_config.hpp"
+#include "sim/tuning.hpp"
 
 namespace {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "bench_support.hpp"
-#include "csv_writer.hpp"
+#include "sim/csv_writer.hpp"
 
 namespace {
 

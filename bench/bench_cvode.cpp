@@ -6,7 +6,7 @@
 #include <cstdint>
 
 #include "bench_support.hpp"
-#include "cvode_stepper.hpp"
+#include "sim/cvode_stepper.hpp"
 
 namespace {
 

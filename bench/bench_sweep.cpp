@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <string>
 
-#include "sweep.hpp"
+#include "sim/sweep.hpp"
 
 namespace {
 

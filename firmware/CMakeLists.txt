@@ -58,11 +58,11 @@ target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${
 # The pulse limits and the current slew limit (issue 22) are left out too, to
 # stay within the flash budget: the C API's stimulation config is always the
 # default, which no cap up to 130 mA can make break a limit (static_assert in
-# src/kneectl_c.cpp). The take-over on a stimulator fault is in.
+# src/capi/kneectl_c.cpp). The take-over on a stimulator fault is in.
 target_compile_definitions(fw_core INTERFACE KNEECTL_STIMULATION_LIMITS=0)
 # The controller storage this configuration needs (the host's is 4 KiB):
 # HybridController<float> without the estimator fits in 768 B (the budget
-# tests/firmware checks); src/kneectl_c.cpp static_asserts it. With the
+# tests/firmware checks); src/capi/kneectl_c.cpp static_asserts it. With the
 # estimator built in it needs more.
 if(KNEECTL_FW_ESTIMATOR)
   target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=1280)
@@ -85,11 +85,11 @@ set(KNEECTL_FW_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
 # The C API, compiled from the same source file as the host library.
 # A static library so its object has a fixed path (libfw_kneectl_c.a) for
 # arm-none-eabi-size.
-add_library(fw_kneectl_c STATIC ${KNEECTL_ROOT}/src/kneectl_c.cpp)
+add_library(fw_kneectl_c STATIC ${KNEECTL_ROOT}/src/capi/kneectl_c.cpp)
 target_link_libraries(fw_kneectl_c PUBLIC fw_core)
 
 # The patient parameter block (params_blob.h) and its CRC-32, same source as the host.
-add_library(fw_params_blob STATIC ${KNEECTL_ROOT}/src/params_blob.cpp)
+add_library(fw_params_blob STATIC ${KNEECTL_ROOT}/src/capi/params_blob.cpp)
 target_link_libraries(fw_params_blob PUBLIC fw_core)
 
 # Start-up: the test build's (semihosting: console and exit status) and the

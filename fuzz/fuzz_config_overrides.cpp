@@ -9,7 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 #include "embedded_configs.hpp"
 #include "fuzz_check.hpp"
 

@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 #include "fuzz_check.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 #include "fuzz_check.hpp"
-#include "sweep.hpp"
+#include "sim/sweep.hpp"
 
 namespace {
 

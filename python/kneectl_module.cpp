@@ -14,15 +14,15 @@
 #include <type_traits>
 #include <vector>
 
-#include "config_loader.hpp"
-#include "csv_writer.hpp"
+#include "config/config_loader.hpp"
+#include "sim/csv_writer.hpp"
 #include "kneectl/closed_loop.hpp"
-#include "run_metrics.hpp"
-#include "run_scenario.hpp"
-#include "scenario_config.hpp"
-#include "sweep.hpp"
+#include "sim/run_metrics.hpp"
+#include "sim/run_scenario.hpp"
+#include "config/scenario_config.hpp"
+#include "sim/sweep.hpp"
 #if defined(KNEECTL_HAVE_FIT)
-#include "fit.hpp"
+#include "sim/fit.hpp"
 #endif
 
 namespace py = pybind11;

@@ -1,3 +1,9 @@
+# src/ by layer, each folder above the header-only core in include/kneectl/:
+#   capi/    the C API and the parameter block (the only part firmware builds too)
+#   config/  the YAML schema, the loader and the Scenario it builds
+#   sim/     the run pipeline: integrators, metrics, CSV, fault injection,
+#            sweeps, tuning and identification
+#   device/  stimulator drivers (ScienceMode4) behind StimulatorDevice
 # The C API (always built: a C++ compiler and Eigen are all it needs), then the
 # libraries behind knee_sim that need third-party code (yaml-cpp, SUNDIALS) or
 # do I/O, only with KNEECTL_BUILD_APPS; the header-only core in include/ must
@@ -12,9 +18,9 @@
 # 0.x releases may break the ABI at each minor version (the package's version
 # file says SameMinorVersion), so the SONAME carries major.minor.
 set(KNEECTL_C_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
-# params_blob.cpp: the patient parameter block (include/kneectl/params_blob.h).
-add_library(kneectl_c STATIC kneectl_c.cpp params_blob.cpp)
-add_library(kneectl_c_shared SHARED kneectl_c.cpp params_blob.cpp)
+# capi/params_blob.cpp: the patient parameter block (include/kneectl/params_blob.h).
+add_library(kneectl_c STATIC capi/kneectl_c.cpp capi/params_blob.cpp)
+add_library(kneectl_c_shared SHARED capi/kneectl_c.cpp capi/params_blob.cpp)
 # Only the kneectl_* functions are exported from the shared library; Eigen and
 # libstdc++ template instances stay local (kneectl.h carries no visibility
 # macros, so a version script rather than -fvisibility=hidden).
@@ -80,7 +86,7 @@ else()
   message(STATUS "kneectl_cvode: SUNDIALS via find_library: ${KNEECTL_SUNDIALS_LIBRARIES}")
 endif()
 
-add_library(kneectl_cvode STATIC cvode_stepper.cpp cvode_stepper.hpp sundials_compat.hpp)
+add_library(kneectl_cvode STATIC sim/cvode_stepper.cpp sim/cvode_stepper.hpp sim/sundials_compat.hpp)
 add_library(kneectl::cvode ALIAS kneectl_cvode)
 target_include_directories(kneectl_cvode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 if(KNEECTL_SUNDIALS_INCLUDE_DIR)
@@ -95,28 +101,28 @@ find_package(yaml-cpp 0.7 REQUIRED)
 # kneectl_sim: config loading, CSV writing and run metrics shared by knee_sim,
 # the benchmarks and the regression tests.
 add_library(kneectl_sim STATIC
-  scenario_config.cpp
-  config_loader.cpp
-  config_schema.cpp
-  config_reference.cpp
-  config_yaml_walk.cpp
-  csv_writer.cpp
-  fault_injection.cpp
-  run_metrics.cpp
-  params_export.cpp)
+  config/scenario_config.cpp
+  config/config_loader.cpp
+  config/config_schema.cpp
+  config/config_reference.cpp
+  config/config_yaml_walk.cpp
+  sim/csv_writer.cpp
+  sim/fault_injection.cpp
+  sim/run_metrics.cpp
+  capi/params_export.cpp)
 add_library(kneectl::sim ALIAS kneectl_sim)
 target_include_directories(kneectl_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(kneectl_sim PUBLIC kneectl::core PRIVATE yaml-cpp kneectl_warnings)
-# The run pipeline (run_scenario.cpp) picks RK4 or CVODE, so the sim library
-# carries the CVODE stepper; text_format.cpp: number text and file reading.
-target_sources(kneectl_sim PRIVATE run_scenario.cpp text_format.cpp)
+# The run pipeline (sim/run_scenario.cpp) picks RK4 or CVODE, so the sim library
+# carries the CVODE stepper; config/text_format.cpp: number text and file reading.
+target_sources(kneectl_sim PRIVATE sim/run_scenario.cpp config/text_format.cpp)
 target_link_libraries(kneectl_sim PUBLIC kneectl_cvode)
 target_compile_definitions(kneectl_sim PRIVATE KNEECTL_HAVE_CVODE=1)
 
 # kneectl_sweep: sweep files, seeded draws and the in-process runner behind
 # knee_sweep and the Python module (docs/sweep.md).
 find_package(Threads REQUIRED)
-add_library(kneectl_sweep STATIC sweep.cpp sweep.hpp)
+add_library(kneectl_sweep STATIC sim/sweep.cpp sim/sweep.hpp)
 add_library(kneectl::sweep ALIAS kneectl_sweep)
 target_link_libraries(kneectl_sweep PUBLIC kneectl::sim Threads::Threads PRIVATE yaml-cpp kneectl_warnings)
 if(TARGET kneectl_cvode)
@@ -124,7 +130,7 @@ if(TARGET kneectl_cvode)
   target_compile_definitions(kneectl_sweep PRIVATE KNEECTL_HAVE_CVODE=1)
 endif()
 
-# params_export.cpp (knee_sim --export-params) validates through the C API.
+# capi/params_export.cpp (knee_sim --export-params) validates through the C API.
 target_link_libraries(kneectl_sim PUBLIC kneectl::c)
 
 # ---- kneectl_device: the ScienceMode4 stimulator driver (issue 22) -----------

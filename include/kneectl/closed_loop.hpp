@@ -79,7 +79,7 @@ struct RunResult {
 
 // The sensor, timing and actuator path between plant and controller when
 // nothing goes wrong: the sample is θ itself, every tick runs, the commands
-// reach the plant unchanged. A fault injector (src/fault_injection.hpp) has
+// reach the plant unchanged. A fault injector (src/sim/fault_injection.hpp) has
 // the same four members.
 template <typename Scalar>
 struct PerfectPath {

@@ -99,7 +99,7 @@ enum {
   KNEECTL_FAULT_STIMULATOR = 13            /* the stimulator failed, with on_stimulator_fault all_off */
 };
 
-/* Bits of kneectl_command.status: all of include/kneectl/status.hpp (src/kneectl_c.cpp asserts each). */
+/* Bits of kneectl_command.status: all of include/kneectl/status.hpp (src/capi/kneectl_c.cpp asserts each). */
 #define KNEECTL_STATUS_MEASUREMENT_NOT_FINITE (1u << 0) /* θ was NaN/inf (a fault) */
 #define KNEECTL_STATUS_OUTPUT_NOT_FINITE (1u << 1)      /* PID output NaN/inf (a fault) */
 #define KNEECTL_STATUS_FES_SATURATED (1u << 2)          /* FES PID asked for u outside its limits */

@@ -1,7 +1,7 @@
 // Every bit of Command::status, in one place (issue 19): the controller's,
 // the supervisor's and the stimulation limiter's. Each bit says what
 // happened on this tick only. kneectl.h mirrors them as KNEECTL_STATUS_*
-// (checked by static_asserts in src/kneectl_c.cpp) and docs/safety.md
+// (checked by static_asserts in src/capi/kneectl_c.cpp) and docs/safety.md
 // section 3 says when each is set.
 #pragma once
 

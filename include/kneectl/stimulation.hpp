@@ -24,7 +24,7 @@
 // budget): validate() then skips the stimulation: block's limits and refuses
 // a slew limit. The C API cannot set the stimulation config, and its
 // defaults keep every limit at the 130 mA hard cap (static_assert in
-// src/kneectl_c.cpp), so there the per-tick stage could never bind.
+// src/capi/kneectl_c.cpp), so there the per-tick stage could never bind.
 #ifndef KNEECTL_STIMULATION_LIMITS
 #define KNEECTL_STIMULATION_LIMITS 1
 #endif

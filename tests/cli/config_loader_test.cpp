@@ -12,7 +12,7 @@
 #include <sstream>
 #include <string>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 
 namespace {
 

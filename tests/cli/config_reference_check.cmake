@@ -11,7 +11,7 @@ endif()
 file(READ "${_generated}" _new)
 file(READ "${DOC}" _old)
 if(NOT _new STREQUAL _old)
-  message(FATAL_ERROR "docs/config.md is stale (the schema table in src/config_loader.cpp changed). "
+  message(FATAL_ERROR "docs/config.md is stale (the schema table in src/config/config_loader.cpp changed). "
                       "Regenerate it from the source tree with:\n"
                       "  build/default/apps/knee_sim --print-config-reference > docs/config.md\n"
                       "(generated text for comparison: ${_generated})")

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "app_test_support.hpp"
-#include "config_loader.hpp"
-#include "csv_writer.hpp"
-#include "fit.hpp"
+#include "config/config_loader.hpp"
+#include "sim/csv_writer.hpp"
+#include "sim/fit.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace {

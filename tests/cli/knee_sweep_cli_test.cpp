@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "app_test_support.hpp"
-#include "sweep.hpp"
+#include "sim/sweep.hpp"
 
 namespace {
 

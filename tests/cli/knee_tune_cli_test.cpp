@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "app_test_support.hpp"
-#include "config_loader.hpp"
-#include "tuning.hpp"
+#include "config/config_loader.hpp"
+#include "sim/tuning.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <string>
 
-#include "csv_writer.hpp"
-#include "run_metrics.hpp"
+#include "sim/csv_writer.hpp"
+#include "sim/run_metrics.hpp"
 
 namespace {
 

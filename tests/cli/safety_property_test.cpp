@@ -12,7 +12,7 @@
 #include <cstdio>
 #include <limits>
 
-#include "fault_injection.hpp"
+#include "sim/fault_injection.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace {

@@ -27,7 +27,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "cvode_stepper.hpp"
+#include "sim/cvode_stepper.hpp"
 #include "run_recorder.hpp"
 
 namespace {

@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "cvode_stepper.hpp"
+#include "sim/cvode_stepper.hpp"
 #include "kneectl/closed_loop.hpp"
 
 extern "C" {

@@ -6,7 +6,7 @@
 #include <string>
 #include <utility>
 
-#include "cvode_stepper.hpp"
+#include "sim/cvode_stepper.hpp"
 #include "kneectl/closed_loop.hpp"
 
 int main() {

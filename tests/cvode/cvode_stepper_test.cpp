@@ -11,7 +11,7 @@
 #include <type_traits>
 #include <utility>
 
-#include "cvode_stepper.hpp"
+#include "sim/cvode_stepper.hpp"
 #include "kneectl/closed_loop.hpp"
 #include "kneectl/rk4.hpp"
 

@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 #include "kneectl/kneectl.h"
 #include "kneectl/params_blob.h"
-#include "params_export.hpp"
+#include "capi/params_export.hpp"
 
 namespace {
 

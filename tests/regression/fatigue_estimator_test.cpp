@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "config_loader.hpp"
-#include "fault_injection.hpp"
+#include "config/config_loader.hpp"
+#include "sim/fault_injection.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace kneectl {

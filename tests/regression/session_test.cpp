@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace {

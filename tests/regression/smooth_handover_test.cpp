@@ -14,7 +14,7 @@
 #include <numbers>
 #include <string>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace kneectl {

@@ -1,4 +1,4 @@
-#include "fit.hpp"
+#include "sim/fit.hpp"
 
 #include <ceres/ceres.h>
 
@@ -15,11 +15,11 @@
 #include <numbers>
 #include <string_view>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 #include "kneectl/open_loop.hpp"
 #include "kneectl/plant.hpp"
 #include "kneectl/rk4.hpp"
-#include "scenario_config.hpp"
+#include "config/scenario_config.hpp"
 
 namespace kneectl {
 

@@ -8,7 +8,7 @@
 #include <sstream>
 #include <string>
 
-#include "config_yaml.hpp"
+#include "config/config_yaml.hpp"
 
 namespace kneectl::config_detail {
 

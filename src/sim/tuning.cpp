@@ -1,4 +1,4 @@
-#include "tuning.hpp"
+#include "sim/tuning.hpp"
 
 #include <nlopt.hpp>
 
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "kneectl/closed_loop.hpp"
-#include "run_scenario.hpp"
+#include "sim/run_scenario.hpp"
 
 namespace kneectl {
 

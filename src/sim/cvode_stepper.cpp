@@ -3,7 +3,7 @@
 // deleter that calls its SUNDIALS destructor, declared in creation order so
 // destruction runs in reverse (CVODE memory before the solver objects it
 // points at, the context last).
-#include "cvode_stepper.hpp"
+#include "sim/cvode_stepper.hpp"
 
 #include <cvode/cvode.h>
 #include <cvode/cvode_ls.h>
@@ -20,7 +20,7 @@
 #include <type_traits>
 #include <utility>
 
-#include "sundials_compat.hpp"
+#include "sim/sundials_compat.hpp"
 
 namespace kneectl {
 namespace {

@@ -14,10 +14,10 @@
 #include <stdexcept>
 #include <string>
 
-#include "cvode_stepper.hpp"
-#include "fault_injection.hpp"
+#include "sim/cvode_stepper.hpp"
+#include "sim/fault_injection.hpp"
 #include "kneectl/closed_loop.hpp"
-#include "scenario_config.hpp"
+#include "config/scenario_config.hpp"
 
 namespace kneectl {
 

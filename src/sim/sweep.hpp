@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 
 namespace kneectl {
 

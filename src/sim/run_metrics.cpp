@@ -1,11 +1,11 @@
-#include "run_metrics.hpp"
+#include "sim/run_metrics.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
 
-#include "text_format.hpp"
+#include "config/text_format.hpp"
 
 namespace kneectl {
 

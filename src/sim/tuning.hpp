@@ -11,8 +11,8 @@
 #include <string>
 
 #include "kneectl/pid.hpp"
-#include "run_metrics.hpp"
-#include "scenario_config.hpp"
+#include "sim/run_metrics.hpp"
+#include "config/scenario_config.hpp"
 
 namespace kneectl {
 

@@ -1,4 +1,4 @@
-#include "run_scenario.hpp"
+#include "sim/run_scenario.hpp"
 
 namespace kneectl {
 

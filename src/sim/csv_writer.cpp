@@ -1,4 +1,4 @@
-#include "csv_writer.hpp"
+#include "sim/csv_writer.hpp"
 
 #include <algorithm>
 #include <charconv>

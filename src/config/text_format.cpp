@@ -1,4 +1,4 @@
-#include "text_format.hpp"
+#include "config/text_format.hpp"
 
 #include <array>
 #include <charconv>

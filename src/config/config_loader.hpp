@@ -21,7 +21,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "scenario_config.hpp"
+#include "config/scenario_config.hpp"
 
 namespace kneectl {
 

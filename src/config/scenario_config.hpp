@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "fault_injection.hpp"
+#include "sim/fault_injection.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace kneectl {

@@ -11,7 +11,7 @@
 #include <string_view>
 #include <vector>
 
-#include "csv_writer.hpp"
+#include "sim/csv_writer.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace kneectl {

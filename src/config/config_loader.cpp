@@ -1,6 +1,6 @@
-#include "config_loader.hpp"
-#include "config_yaml.hpp"
-#include "text_format.hpp"
+#include "config/config_loader.hpp"
+#include "config/config_yaml.hpp"
+#include "config/text_format.hpp"
 
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/eventhandler.h>

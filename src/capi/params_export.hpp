@@ -8,7 +8,7 @@
 #include <string>
 
 #include "kneectl/kneectl.h"
-#include "scenario_config.hpp"
+#include "config/scenario_config.hpp"
 
 namespace kneectl {
 

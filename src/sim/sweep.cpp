@@ -1,4 +1,4 @@
-#include "sweep.hpp"
+#include "sim/sweep.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -17,12 +17,12 @@
 #include <thread>
 #include <vector>
 
-#include "csv_writer.hpp"
-#include "run_metrics.hpp"
-#include "run_scenario.hpp"
-#include "scenario_config.hpp"
-#include "seeded_rng.hpp"
-#include "text_format.hpp"
+#include "sim/csv_writer.hpp"
+#include "sim/run_metrics.hpp"
+#include "sim/run_scenario.hpp"
+#include "config/scenario_config.hpp"
+#include "sim/seeded_rng.hpp"
+#include "config/text_format.hpp"
 
 namespace kneectl {
 

@@ -1,10 +1,10 @@
-#include "fault_injection.hpp"
+#include "sim/fault_injection.hpp"
 
 #include <cmath>
 #include <limits>
 #include <numbers>
 
-#include "seeded_rng.hpp"
+#include "sim/seeded_rng.hpp"
 
 namespace kneectl {
 

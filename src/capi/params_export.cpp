@@ -1,4 +1,4 @@
-#include "params_export.hpp"
+#include "capi/params_export.hpp"
 
 #include <cmath>
 #include <cstring>

@@ -19,7 +19,7 @@
 #include <utility>
 #include <vector>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 
 namespace kneectl::config_detail {
 

@@ -1,5 +1,5 @@
 // The schema: one row per config key (path, field, unit, default, range,
-// description), the rows src/config_loader.cpp reads a scenario with and
+// description), the rows src/config/config_loader.cpp reads a scenario with and
 // config_reference.cpp prints as docs/config.md. Ranges that are the core's
 // limits are written with the core's constants (kStimulatorHardLimit_mA,
 // kMaxHandoverWindow_s), so a limit is stated once.
@@ -7,7 +7,7 @@
 #include <span>
 #include <string_view>
 
-#include "config_loader.hpp"
+#include "config/config_loader.hpp"
 
 namespace kneectl {
 

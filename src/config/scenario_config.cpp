@@ -1,4 +1,4 @@
-#include "scenario_config.hpp"
+#include "config/scenario_config.hpp"
 
 #include <limits>
 

@@ -5,8 +5,8 @@
 #include <string_view>
 #include <vector>
 
-#include "config_loader.hpp"
-#include "text_format.hpp"
+#include "config/config_loader.hpp"
+#include "config/text_format.hpp"
 
 namespace kneectl {
 namespace {
@@ -87,7 +87,7 @@ std::string config_reference_markdown() {
   std::string out =
       "# knee_sim configuration keys\n"
       "\n"
-      "<!-- Generated from the schema table in src/config_schema.cpp by\n"
+      "<!-- Generated from the schema table in src/config/config_schema.cpp by\n"
       "     `knee_sim --print-config-reference > docs/config.md`; do not edit by hand.\n"
       "     The ctest config_reference_doc_up_to_date fails when this file is stale. -->\n"
       "\n"
