@@ -41,7 +41,8 @@ target_compile_definitions(knee_rt PRIVATE KNEECTL_VERSION="${PROJECT_VERSION}")
 # Python module as kneectl.fit).
 find_package(Ceres CONFIG QUIET)
 if(Ceres_FOUND)
-  add_library(kneectl_fit STATIC ${PROJECT_SOURCE_DIR}/src/sim/fit.cpp ${PROJECT_SOURCE_DIR}/src/sim/fit.hpp)
+  add_library(kneectl_fit STATIC ${PROJECT_SOURCE_DIR}/src/sim/fit.cpp ${PROJECT_SOURCE_DIR}/src/sim/fit_report.cpp
+              ${PROJECT_SOURCE_DIR}/src/sim/fit.hpp)
   target_include_directories(kneectl_fit PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(kneectl_fit PUBLIC kneectl::sim PRIVATE Ceres::ceres kneectl_warnings)
   add_executable(knee_fit knee_fit.cpp)

@@ -224,34 +224,44 @@ class Loader : public LoaderCore {
     return out;
   }
 
+  // The path and text of the file a *_file key names: relative to the file
+  // that names it (to the working directory when it comes from --set). A file
+  // that cannot be read is an error at the key.
+  struct NamedFile {
+    std::string path;
+    std::string text;
+  };
+  NamedFile read_named_file(const std::string& key, const RawValue& v, const std::string& named) const {
+    namespace fs = std::filesystem;
+    const std::string& from = v.file.empty() ? source_ : v.file;
+    const fs::path rel(named);
+    NamedFile f;
+    f.path = v.from_override || rel.is_absolute() ? rel.string()
+                                                  : (fs::path(from).parent_path() / rel).lexically_normal().string();
+    try {
+      f.text = read_file(f.path, limits_);
+    } catch (const ConfigError& e) {
+      fail_at(key, v, f.path + ": " + e.problem());
+    }
+    return f;
+  }
+
   // controller.reference.table_file: `t_s,angle_deg` lines (a header line
   // of those names, blank lines and # comments allowed), relative to the file
   // that names it (to the working directory from --set). Read whenever the
   // key is given, so a wrong name is an error under any reference type.
   void read_table(Scenario& s) const {
-    namespace fs = std::filesystem;
     const std::string key = "controller.reference.table_file";
     const RawValue& v = *find(key);
-    const std::string& from = v.file.empty() ? source_ : v.file;
-    const fs::path rel(s.reference_table_file);
-    const std::string file = v.from_override || rel.is_absolute() ? rel.string()
-                                                                  : (fs::path(from).parent_path() / rel).lexically_normal().string();
-    std::string text;
-    try {
-      text = read_file(file, limits_);
-    } catch (const ConfigError& e) {
-      fail_at(key, v, file + ": " + e.problem());
-    }
+    const NamedFile named = read_named_file(key, v, s.reference_table_file);
+    const std::string& file = named.path;
+    const std::string& text = named.text;
     auto table = std::make_shared<ReferenceTable<double>>();
     constexpr double kMaxSegmentTicks = 16777216.0;  // 2^24: a segment's tick count stays exact in float
-    std::size_t line = 0;
     double last_ticks = -1.0;
-    for (std::size_t at = 0; at < text.size();) {
-      const std::size_t end = std::min(text.find('\n', at), text.size());
-      std::string_view row = std::string_view(text).substr(at, end - at);
-      at = end + 1;
-      ++line;
-      if (!row.empty() && row.back() == '\r') row.remove_suffix(1);
+    LineCursor lines(text);
+    for (std::string_view row; lines.next(row);) {
+      const std::size_t line = lines.line();
       while (!row.empty() && (row.front() == ' ' || row.front() == '\t')) row.remove_prefix(1);
       if (row.empty() || row.front() == '#') continue;
       const auto bad = [&](const std::string& problem) {
@@ -325,36 +335,19 @@ class Loader : public LoaderCore {
   // hold until the next; every value must already lie within the safety
   // caps, so the supervisor never has to cut a designed protocol.
   void read_open_loop_table(Scenario& s) const {
-    namespace fs = std::filesystem;
     const std::string key = "controller.open_loop.table_file";
     const RawValue& v = *find(key);
-    const std::string& from = v.file.empty() ? source_ : v.file;
-    const fs::path rel(s.open_loop_table_file);
-    const std::string file = v.from_override || rel.is_absolute() ? rel.string()
-                                                                  : (fs::path(from).parent_path() / rel).lexically_normal().string();
-    std::string text;
-    try {
-      text = read_file(file, limits_);
-    } catch (const ConfigError& e) {
-      fail_at(key, v, file + ": " + e.problem());
-    }
+    const NamedFile named = read_named_file(key, v, s.open_loop_table_file);
+    const std::string& file = named.path;
+    const std::string& text = named.text;
     const SafetyConfig<double>& caps = s.loop.controller.safety;
-    const auto shortest = [](double x) {
-      char buf[32];
-      const auto r = std::to_chars(buf, buf + sizeof buf, x);
-      return std::string(buf, r.ptr);
-    };
     auto table = std::make_shared<OpenLoopTable<double>>();
     constexpr std::string_view kHeader = "t_s,current_mA,tau_motor_Nm";
-    std::size_t line = 0;
     bool header = false;
     double last_ticks = -1.0;
-    for (std::size_t at = 0; at < text.size();) {
-      const std::size_t end = std::min(text.find('\n', at), text.size());
-      std::string_view row = std::string_view(text).substr(at, end - at);
-      at = end + 1;
-      ++line;
-      if (!row.empty() && row.back() == '\r') row.remove_suffix(1);
+    LineCursor lines(text);
+    for (std::string_view row; lines.next(row);) {
+      const std::size_t line = lines.line();
       while (!row.empty() && (row.front() == ' ' || row.front() == '\t')) row.remove_prefix(1);
       if (row.empty() || row.front() == '#') continue;
       const auto bad = [&](const std::string& problem) {
@@ -392,10 +385,10 @@ class Loader : public LoaderCore {
         bad("expected a time that is a whole number of ticks at simulation.rate_hz, got " + in_quotes(row));
       if (!(n > last_ticks)) bad("expected times increasing from row to row, got " + in_quotes(row));
       if (!(field[1] >= 0 && field[1] <= caps.max_current_mA))
-        bad("expected a current in [0, controller.safety.max_current_mA = " + shortest(caps.max_current_mA) +
+        bad("expected a current in [0, controller.safety.max_current_mA = " + shortest_text(caps.max_current_mA) +
             "] mA, got " + in_quotes(row));
       if (!(std::abs(field[2]) <= caps.max_torque_Nm))
-        bad("expected a torque within +-controller.safety.max_torque_Nm = " + shortest(caps.max_torque_Nm) +
+        bad("expected a torque within +-controller.safety.max_torque_Nm = " + shortest_text(caps.max_torque_Nm) +
             " N m, got " + in_quotes(row));
       table->tick[table->count] = static_cast<std::uint64_t>(n);
       table->current_mA[table->count] = field[1];

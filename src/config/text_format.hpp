@@ -2,6 +2,7 @@
 // forms they print and the bounded reading of an input file. Not real-time code.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <string>
 #include <string_view>
@@ -27,5 +28,28 @@ struct TextFile {
 };
 [[nodiscard]] TextFile read_text_file(const std::string& path, std::size_t max_bytes, std::string_view kind,
                                       std::string_view limit_name);
+
+// Walks a text line by line: `for (std::string_view row; lines.next(row);)`.
+// Lines are numbered from 1 (line()); a trailing '\r' is dropped, and a final
+// newline does not start another line.
+class LineCursor {
+ public:
+  explicit LineCursor(std::string_view text) : text_(text) {}
+  bool next(std::string_view& row) {
+    if (at_ >= text_.size()) return false;
+    const std::size_t end = std::min(text_.find('\n', at_), text_.size());
+    row = text_.substr(at_, end - at_);
+    at_ = end + 1;
+    ++line_;
+    if (!row.empty() && row.back() == '\r') row.remove_suffix(1);
+    return true;
+  }
+  [[nodiscard]] std::size_t line() const { return line_; }
+
+ private:
+  std::string_view text_;
+  std::size_t at_ = 0;
+  std::size_t line_ = 0;
+};
 
 }  // namespace kneectl

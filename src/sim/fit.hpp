@@ -75,4 +75,11 @@ struct FitReport {
 // fitted keys under plant.* and controller.model.* (strength as scaled c0–c2).
 [[nodiscard]] std::string patient_yaml(const FitReport& report, const std::string& out_path);
 
+// The number texts of the reports and warnings (fit_report.cpp): the
+// shortest round-trip form, and %.<digits>g; "nan" for a non-finite value.
+namespace fit_text {
+[[nodiscard]] std::string fmt(double v);
+[[nodiscard]] std::string fixed(double v, int digits);
+}  // namespace fit_text
+
 }  // namespace kneectl
