@@ -1,5 +1,5 @@
 // The one seeded generator of the simulation tools (fault injection's sensor
-// noise, the sweep's draws): splitmix64, whose stream is the same on every
+// noise, the sweep's draws, the property tests' random configurations): splitmix64, whose stream is the same on every
 // compiler and standard library (std::normal_distribution's is not), and the
 // uniform draws built on it. Deterministic, noexcept, no allocation.
 #pragma once
@@ -15,6 +15,11 @@ namespace kneectl::rng {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
   return z ^ (z >> 31);
+}
+
+// In [0, 1): 53 random bits (the tests' draws of gains and offsets).
+[[nodiscard]] inline double uniform01(std::uint64_t& state) noexcept {
+  return static_cast<double>(splitmix64(state) >> 11) * 0x1.0p-53;
 }
 
 // In (0, 1): 53 random bits centred in their interval, never 0, never 1.

@@ -33,3 +33,5 @@ target_link_libraries(capi_options_test PRIVATE kneectl_c)
 # failed calls, with random caps and gains; and each review finding alone.
 kneectl_add_gtest(capi_adversarial_test capi_adversarial_test.cpp)
 target_link_libraries(capi_adversarial_test PRIVATE kneectl_c)
+# The property draws use the tools' one generator (src/sim/seeded_rng.hpp, header-only).
+target_include_directories(capi_adversarial_test PRIVATE ${PROJECT_SOURCE_DIR}/src)

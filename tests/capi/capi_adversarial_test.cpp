@@ -20,22 +20,15 @@
 #include <limits>
 
 #include "kneectl/kneectl.h"
+#include "sim/seeded_rng.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace {
 
-struct Rng {  // splitmix64
+struct Rng {  // src/sim/seeded_rng.hpp's splitmix64 stream
   std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  float uniform(float lo, float hi) {
-    return lo + (hi - lo) * static_cast<float>(static_cast<double>(next() >> 11) * 0x1.0p-53);
-  }
-  std::uint64_t below(std::uint64_t n) { return next() % n; }
+  float uniform(float lo, float hi) { return lo + (hi - lo) * static_cast<float>(kneectl::rng::uniform01(s)); }
+  std::uint64_t below(std::uint64_t n) { return kneectl::rng::splitmix64(s) % n; }
 };
 
 constexpr float kDegToRad = 3.14159265358979f / 180.0f;

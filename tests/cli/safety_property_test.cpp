@@ -13,20 +13,16 @@
 #include <limits>
 
 #include "sim/fault_injection.hpp"
+#include "sim/seeded_rng.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace {
 
-struct Rng {  // splitmix64: the same stream everywhere
+struct Rng {  // src/sim/seeded_rng.hpp's splitmix64: the same stream everywhere
   std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * static_cast<double>(next() >> 11) * 0x1.0p-53; }
-  std::uint64_t below(std::uint64_t n) { return next() % n; }
+  std::uint64_t next() { return kneectl::rng::splitmix64(s); }
+  double uniform(double lo, double hi) { return lo + (hi - lo) * kneectl::rng::uniform01(s); }
+  std::uint64_t below(std::uint64_t n) { return kneectl::rng::splitmix64(s) % n; }
 };
 
 constexpr double kDegToRad = 3.141592653589793 / 180.0;
