@@ -157,10 +157,12 @@ add_test(NAME firmware_no_heap_no_double
 # commands on error returns, plausibility bounds) took the controller-only
 # image from 25,832 B to 28,112 B, and with issue 22's stimulator take-over
 # merged to 28,992 B: the budget moves from 26 KiB to 29 KiB.
-# Issue 19's removal of the C API's field-path tables is where flash comes back.
+# Issue 19 deleted the C API's field-path tables and sized the controller
+# storage to the firmware's configuration (768 B): 27,952 B of flash and 776 B
+# of static RAM, so the ratchet comes down to 28 KiB and 1 KiB.
 add_test(NAME firmware_controller_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_CTRL_ELF} -DOBJECT=${KNEECTL_FW_CAPI_LIB}
-          -DFLASH_BUDGET=29696 -DRAM_BUDGET=1536 -P ${fw_dir}/size_report.cmake)
+          -DFLASH_BUDGET=28672 -DRAM_BUDGET=1024 -P ${fw_dir}/size_report.cmake)
 
 set_tests_properties(firmware_paper_qemu firmware_matches_host firmware_ctrl_only_qemu
   firmware_exit_status_propagates firmware_no_heap_no_double firmware_controller_size
