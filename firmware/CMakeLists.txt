@@ -64,10 +64,12 @@ target_compile_definitions(fw_core INTERFACE KNEECTL_STIMULATION_LIMITS=0)
 # HybridController<float> without the estimator fits in 768 B (the budget
 # tests/firmware checks); src/capi/kneectl_c.cpp static_asserts it. With the
 # estimator built in it needs more.
+# KNEECTL_STORAGE_BUILT_FROM_SOURCE: every file of the image, the C API
+# included, sees the same size (kneectl.h).
 if(KNEECTL_FW_ESTIMATOR)
-  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=1280)
+  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=1280 KNEECTL_STORAGE_BUILT_FROM_SOURCE)
 else()
-  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=768)
+  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=768 KNEECTL_STORAGE_BUILT_FROM_SOURCE)
 endif()
 # -ffp-contract=off: the flag the host's kneectl::core carries as a usage
 # requirement (top-level CMakeLists.txt), given explicitly here because this

@@ -39,10 +39,13 @@ extern "C" {
 /* This header's API version; kneectl_api_version() returns the library's. */
 #define KNEECTL_API_VERSION 3u
 /* 2: issue 22, the storage grew (stimulation config and limits).
- * 3: issue 19, the storage is 4096 B (KNEECTL_CONTROLLER_STORAGE_BYTES); no
- *    struct or function changed. A v1/v2 caller recompiles: its
- *    kneectl_controller objects grow, and a check of kneectl_api_version()
- *    against its own KNEECTL_API_VERSION says 3. Source stays compatible. */
+ * 3: issue 19, the storage is 4096 B (KNEECTL_CONTROLLER_STORAGE_BYTES), and
+ *    kneectl_safety_params gained max_fault_damping_torque_Nm at its end
+ *    (48 -> 52 B; it sits in what was kneectl_params' tail padding, so
+ *    sizeof(kneectl_params) stays 184). No function changed. A v1/v2 caller
+ *    recompiles (its kneectl_controller objects grow) and starts its params
+ *    from kneectl_default_params(), never from raw bytes, so the new field is
+ *    0 (off). Source stays compatible; the library's SONAME moved to 0.2. */
 
 /* Return codes. */
 typedef enum kneectl_error {
@@ -171,7 +174,7 @@ typedef struct kneectl_stimulator_params {
 
 /* The safety supervisor's limits (the C++ SafetyConfig<float>); θ is
  * positive in extension. The one list of them: it declares this struct and
- * drives the C++ conversions (src/kneectl_fields.hpp), the parameter block
+ * drives the C++ conversions (include/kneectl/kneectl_fields.hpp), the parameter block
  * and the firmware probe. X(type, name): the C++ member has the same name.
  * Append only (the layout is ABI); the ranges are SafetyConfig::validate()'s
  * (docs/config.md). */
@@ -301,8 +304,15 @@ typedef struct kneectl_options {
  * firmware build, which compiles kneectl_c.cpp itself, may define
  * KNEECTL_CONTROLLER_STORAGE_BYTES to what its configuration needs (the
  * firmware of firmware/ uses 768 B: no estimator); a static_assert in
- * kneectl_c.cpp refuses a size the controller does not fit in. Define it the
- * same for every file of one image. */
+ * kneectl_c.cpp refuses a size the controller does not fit in. It must be the
+ * same for every file of one image, the library included: a caller built with
+ * another size than the library it links would hand it a storage of the wrong
+ * size. So a size of one's own needs KNEECTL_STORAGE_BUILT_FROM_SOURCE as well
+ * (the library compiled into the same image, as firmware/ does); the installed
+ * libkneectl is built with the default. */
+#if defined(KNEECTL_CONTROLLER_STORAGE_BYTES) && !defined(KNEECTL_STORAGE_BUILT_FROM_SOURCE)
+#error "KNEECTL_CONTROLLER_STORAGE_BYTES differs from the installed library's 4096 only when kneectl_c.cpp is compiled into the same image: define KNEECTL_STORAGE_BUILT_FROM_SOURCE too"
+#endif
 #ifndef KNEECTL_CONTROLLER_STORAGE_BYTES
 #define KNEECTL_CONTROLLER_STORAGE_BYTES 4096
 #endif

@@ -146,8 +146,12 @@ constexpr void from_c(const kneectl_safety_params& p, SafetyConfig<Scalar>& k) n
 #define KNEECTL_OPTION_SIZE_OF(c, cpp) +sizeof(kneectl_options{}.c)
 static_assert(0 KNEECTL_SAFETY_PARAMS_FIELDS(KNEECTL_SAFETY_SIZE_OF) == sizeof(kneectl_safety_params),
               "KNEECTL_SAFETY_PARAMS_FIELDS misses a field of kneectl_safety_params");
+// Against the whole struct, so a field appended after `safety` (the
+// documented way to grow it) that the list forgets fails here. The one
+// exception is the tail padding to 8 bytes, which holds no field.
 static_assert(sizeof(std::uint32_t) KNEECTL_PARAMS_FIELDS(KNEECTL_SIZE_OF) + sizeof(kneectl_safety_params) ==
-                  offsetof(kneectl_params, safety) + sizeof(kneectl_safety_params),
+                  offsetof(kneectl_params, safety) + sizeof(kneectl_safety_params) &&
+              (offsetof(kneectl_params, safety) + sizeof(kneectl_safety_params) + 7) / 8 * 8 == sizeof(kneectl_params),
               "KNEECTL_PARAMS_FIELDS misses a field of kneectl_params");
 #define KNEECTL_OPTION_X KNEECTL_OPTION_SIZE_OF
 static_assert(sizeof(std::uint32_t) KNEECTL_OPTIONS_FIELDS(KNEECTL_OPTION_SIZE_OF) == sizeof(kneectl_options),

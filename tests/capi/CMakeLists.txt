@@ -35,3 +35,20 @@ kneectl_add_gtest(capi_adversarial_test capi_adversarial_test.cpp)
 target_link_libraries(capi_adversarial_test PRIVATE kneectl_c)
 # The property draws use the tools' one generator (src/sim/seeded_rng.hpp, header-only).
 target_include_directories(capi_adversarial_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
+
+# Issue 19: a caller may not size the controller storage differently from the
+# library it links. kneectl.h stops a C build that sets
+# KNEECTL_CONTROLLER_STORAGE_BYTES without KNEECTL_STORAGE_BUILT_FROM_SOURCE
+# (the test passes on that #error's text); with both it compiles (firmware/).
+if(CMAKE_C_COMPILER_LOADED)
+  add_test(NAME capi_storage_size_override_refused
+    COMMAND ${CMAKE_C_COMPILER} -std=c11 -fsyntax-only -DKNEECTL_CONTROLLER_STORAGE_BYTES=768
+            -I${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/capi_v1_test.c)
+  set_tests_properties(capi_storage_size_override_refused PROPERTIES LABELS capi
+    PASS_REGULAR_EXPRESSION "KNEECTL_CONTROLLER_STORAGE_BYTES differs from the installed library")
+  add_test(NAME capi_storage_size_override_from_source_compiles
+    COMMAND ${CMAKE_C_COMPILER} -std=c11 -fsyntax-only -DKNEECTL_CONTROLLER_STORAGE_BYTES=768
+            -DKNEECTL_STORAGE_BUILT_FROM_SOURCE -I${PROJECT_SOURCE_DIR}/include
+            ${CMAKE_CURRENT_SOURCE_DIR}/capi_v1_test.c)
+  set_tests_properties(capi_storage_size_override_from_source_compiles PROPERTIES LABELS capi)
+endif()
