@@ -10,6 +10,7 @@ packages=(
   libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libnlopt-cxx-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   valgrind hyperfine
+  slurm-wlm munge
   python3 python3-dev pybind11-dev python3-numpy python3-scipy python3-matplotlib python3-yaml
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 )

@@ -39,9 +39,13 @@ out=${3:?usage: slurm_sweep.sh BASE.yaml SWEEP.yaml OUTDIR}
 shard=$(( SLURM_ARRAY_TASK_ID - ${SLURM_ARRAY_TASK_MIN:-0} ))
 program=${KNEE_SWEEP:-}
 if [ -z "$program" ]; then
+  # sbatch runs a copy of this script from slurmd's spool directory, so $0
+  # names the checkout only when the script is run by hand: under sbatch, set
+  # KNEE_SWEEP or put knee_sweep on PATH.
   here=$(cd "$(dirname "$0")/.." && pwd)
   if command -v knee_sweep >/dev/null; then program=knee_sweep; else program=$here/build/default/apps/knee_sweep; fi
 fi
+command -v "$program" >/dev/null || { echo "slurm_sweep.sh: $program: not found (set KNEE_SWEEP)" >&2; exit 2; }
 mkdir -p "$out"
 exec "$program" --config "$base" --sweep "$sweep" --jobs "${SLURM_CPUS_PER_TASK:-1}" \
   --shard "$shard/$SLURM_ARRAY_TASK_COUNT" --out "$out/shard_$shard.csv"
