@@ -186,7 +186,7 @@ class Loader : public LoaderCore {
         case Presence::Kind::required_if:
           if (p.when(s)) fail(path, 0, "required key is missing (required when " + std::string(p.text) + ")");
           break;
-        case Presence::Kind::off: out.present = false; return out;
+        case Presence::Kind::off: out.present = false; out.number = p.value; return out;  // a plain field takes p.value
         case Presence::Kind::same_as: return done.at(p.text);
         case Presence::Kind::fallback:
           if (k.type == Type::choice) {
@@ -465,12 +465,6 @@ Scenario Loader::build() {
   c.scheduler.period_ticks = ticks("controller.scheduler.period_s", s.scheduler_period_s, s.rate_hz);
   s.loop.initial_state =
       make_plant_state(s.initial.theta_rad, s.initial.omega_rad_s, s.initial.activation, s.initial.fatigue);
-  c.safety.max_torque_rate_Nm_s = s.max_torque_rate_Nm_s.value_or(std::numeric_limits<double>::infinity());
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  c.motor_pid.integral_min = s.motor_integral_min.value_or(-kInf);
-  c.motor_pid.integral_max = s.motor_integral_max.value_or(kInf);
-  c.fes_pid.integral_min = s.fes_integral_min.value_or(-kInf);
-  c.fes_pid.integral_max = s.fes_integral_max.value_or(kInf);
   const auto fault_tick = [&](const char* path, const std::optional<double>& seconds) -> std::optional<std::uint64_t> {
     if (!seconds) return std::nullopt;
     return ticks(path, *seconds, s.rate_hz);
@@ -489,7 +483,6 @@ Scenario Loader::build() {
   f.clear_fault_tick = fault_tick("faults.clear_fault_at_s", s.fault_s.clear_fault_at_s);
   f.electrode_error_tick = fault_tick("faults.stimulator.electrode_error_at_s", s.fault_s.electrode_error_at_s);
   f.link_lost_tick = fault_tick("faults.stimulator.link_lost_at_s", s.fault_s.link_lost_at_s);
-  c.stimulation.max_current_rate_mA_s = s.max_current_rate_mA_s.value_or(std::numeric_limits<double>::infinity());
 
   if (!s.reference_table_file.empty()) read_table(s);
   if (!s.open_loop_table_file.empty()) read_open_loop_table(s);

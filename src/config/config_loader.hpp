@@ -130,7 +130,8 @@ struct Presence {
   enum class Kind : std::uint8_t {
     required,     // an error
     fallback,     // `value` (a choice: the option named `text`)
-    off,          // the field is an empty std::optional: the feature is off
+    off,          // the feature is off: an optional field is left empty, a plain one
+                  // takes `value` (off(kInf): no limit); docs say "not set (off)"
     same_as,      // the value of the earlier key `text`
     required_if,  // an error when when(scenario) holds, else `value`; `text` says when
   };
@@ -146,6 +147,7 @@ constexpr Presence fallback(bool v) { return {Presence::Kind::fallback, v ? 1.0 
 constexpr Presence fallback(std::string_view option) { return {Presence::Kind::fallback, 0.0, option}; }
 constexpr Presence fallback(const char* option) { return fallback(std::string_view(option)); }
 constexpr Presence off() { return {Presence::Kind::off}; }
+constexpr Presence off(double absent_value) { return {Presence::Kind::off, absent_value}; }
 constexpr Presence same_as(std::string_view key) { return {Presence::Kind::same_as, 0.0, key}; }
 // Rows are read in table order, so `when` may look at the fields of earlier rows.
 constexpr Presence required_if(bool (*when)(const Scenario&), std::string_view condition, double otherwise) {

@@ -52,12 +52,6 @@ struct Scenario {
   // muscle sees the delivered current); the controller's own eq 4
   // (loop.controller.stimulator, controller.model.stimulator.*) defaults to it.
   StimulatorParams<double> plant_stimulator{};
-  // controller.safety.max_torque_rate_Nm_s as given; absent = no slew limit.
-  std::optional<double> max_torque_rate_Nm_s;
-  // controller.safety.max_current_rate_mA_s as given; absent = no slew limit.
-  std::optional<double> max_current_rate_mA_s;
-  // controller.{motor,fes}_pid.integral_min/max as given; absent = no clamp.
-  std::optional<double> motor_integral_min, motor_integral_max, fes_integral_min, fes_integral_max;
   // The faults: block, its times in seconds as given; the loader turns them
   // into `faults`' ticks.
   struct FaultSeconds {
