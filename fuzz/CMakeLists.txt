@@ -24,7 +24,7 @@ function(kneectl_fuzz_link target source)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   target_compile_definitions(${target} PRIVATE KNEECTL_FUZZ_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
   if(source MATCHES "^fuzz_capi")
-    target_link_libraries(${target} PRIVATE kneectl::c kneectl_warnings)
+    target_link_libraries(${target} PRIVATE kneectl::c kneectl::core kneectl_warnings)  # kneectl_fields.hpp
   elseif(source MATCHES "^fuzz_sweep")
     target_link_libraries(${target} PRIVATE kneectl::sweep kneectl_warnings)
   elseif(source MATCHES "^fuzz_sm4")

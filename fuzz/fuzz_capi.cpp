@@ -25,10 +25,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "fuzz_check.hpp"
 #include "kneectl/kneectl.h"
+#include "kneectl/kneectl_fields.hpp"
 
 // KNEECTL_FUZZ_VERBOSE=1 in the environment prints the params and every
 // tick, for turning a reproducer into a report.
@@ -107,61 +110,47 @@ U perturb_uint(U current, Bytes& in) {
   }
 }
 
+// One field of a C struct, by its type (the field lists hold every field).
+struct FieldRef {
+  float* f32 = nullptr;
+  std::uint32_t* u32 = nullptr;
+  std::uint64_t* u64 = nullptr;
+};
+template <typename T>
+FieldRef ref(T& v) {
+  FieldRef r;
+  if constexpr (std::is_same_v<T, float>) r.f32 = &v;
+  else if constexpr (std::is_same_v<T, std::uint32_t>) r.u32 = &v;
+  else r.u64 = &v;
+  return r;
+}
+
+// small_codes: small values more often than raw ones (0..3 reach every choice of an enumeration).
+void perturb_one(const FieldRef& r, Bytes& in, bool small_codes) {
+  if (r.f32 != nullptr) *r.f32 = perturb_float(*r.f32, in);
+  else if (r.u32 != nullptr) *r.u32 = small_codes && (in.u8() & 1) != 0 ? in.u8() % 4u : perturb_uint(*r.u32, in);
+  else *r.u64 = perturb_uint(*r.u64, in);
+}
+
+// Every field of kneectl_params, from the lists that declare them
+// (kneectl.h, kneectl_fields.hpp): a field added there is fuzzed here.
 void perturb(kneectl_params& p, Bytes& in) {
-  float* const floats[] = {
-      &p.rate_hz,
-      &p.reference.target_rad, &p.reference.ramp_s, &p.reference.slope_rad_s,
-      &p.reference.offset_rad, &p.reference.amplitude_rad, &p.reference.frequency_hz,
-      &p.motor_pid.kp, &p.motor_pid.ki, &p.motor_pid.kd, &p.motor_pid.output_min, &p.motor_pid.output_max,
-      &p.fes_pid.kp, &p.fes_pid.ki, &p.fes_pid.kd, &p.fes_pid.output_min, &p.fes_pid.output_max,
-      &p.scheduler.fatigue_threshold,
-      &p.observer.activation_tau_s, &p.observer.fatigue_tau_s, &p.observer.recovery_tau_s, &p.observer.mu_min,
-      &p.stimulator.threshold_current_mA, &p.stimulator.saturation_current_mA,
-      &p.safety.max_current_mA, &p.safety.max_torque_Nm, &p.safety.max_torque_rate_Nm_s,
-      &p.safety.theta_min_rad, &p.safety.theta_max_rad, &p.safety.theta_margin_rad,
-      &p.safety.max_speed_rad_s, &p.safety.max_step_rad, &p.safety.fault_damping_Nm_s_rad,
-  };
-  std::uint32_t* const u32s[] = {&p.reference.type, &p.scheduler.type, &p.transfer, &p.observer.substeps,
-                                 &p.safety.max_repeated_samples, &p.safety.max_missing_samples,
-                                 &p.safety.max_missed_ticks, &p.struct_size};
-  std::uint64_t* const u64s[] = {&p.scheduler.dwell_ticks, &p.scheduler.period_ticks};
-  constexpr std::size_t nf = sizeof floats / sizeof floats[0];
-  constexpr std::size_t n32 = sizeof u32s / sizeof u32s[0];
-  constexpr std::size_t n64 = sizeof u64s / sizeof u64s[0];
-  const std::size_t field = in.u8() % (nf + n32 + n64);
-  if (field < nf) {
-    *floats[field] = perturb_float(*floats[field], in);
-  } else if (field < nf + n32) {
-    *u32s[field - nf] = perturb_uint(*u32s[field - nf], in);
-  } else {
-    *u64s[field - nf - n32] = perturb_uint(*u64s[field - nf - n32], in);
-  }
+#define KNEECTL_FUZZ_PARAM(c, cpp) ref(p.c),
+#define KNEECTL_FUZZ_SAFETY(type, name) ref(p.safety.name),
+  const FieldRef fields[] = {ref(p.struct_size), KNEECTL_PARAMS_FIELDS(KNEECTL_FUZZ_PARAM)
+                                 KNEECTL_SAFETY_PARAMS_FIELDS(KNEECTL_FUZZ_SAFETY)};
+#undef KNEECTL_FUZZ_PARAM
+#undef KNEECTL_FUZZ_SAFETY
+  perturb_one(fields[in.u8() % (sizeof fields / sizeof fields[0])], in, false);
 }
 
 void perturb(kneectl_options& o, Bytes& in) {
-  kneectl_model_params& m = o.model;
-  float* const floats[] = {
-      &o.recovery_threshold,
-      &o.motor_pid.tracking_time_constant_s, &o.motor_pid.integral_min, &o.motor_pid.integral_max,
-      &o.motor_pid.derivative_filter_tau_s,
-      &o.fes_pid.tracking_time_constant_s, &o.fes_pid.integral_min, &o.fes_pid.integral_max,
-      &o.fes_pid.derivative_filter_tau_s,
-      &o.preactivate_s, &o.fade_s,
-      &m.mass_kg, &m.com_distance_m, &m.inertia_kgm2, &m.gravity_mps2, &m.theta_eq_rad, &m.phi0_rad,
-      &m.d1, &m.d2, &m.d3, &m.d4, &m.d5, &m.d6, &m.c0, &m.c1, &m.c2, &m.c3,
-  };
-  std::uint32_t* const u32s[] = {&o.struct_size, &o.motor_pid.anti_windup, &o.motor_pid.derivative_on,
-                                 &o.fes_pid.anti_windup, &o.fes_pid.derivative_on, &o.handover_type,
-                                 &o.feedforward, &o.fatigue_source};
-  constexpr std::size_t nf = sizeof floats / sizeof floats[0];
-  constexpr std::size_t n32 = sizeof u32s / sizeof u32s[0];
-  const std::size_t field = in.u8() % (nf + n32);
-  if (field < nf) {
-    *floats[field] = perturb_float(*floats[field], in);
-  } else {
-    // Small enum values more often than raw ones: 0..3 reach every choice.
-    *u32s[field - nf] = (in.u8() & 1) != 0 ? in.u8() % 4u : perturb_uint(*u32s[field - nf], in);
-  }
+#define KNEECTL_FUZZ_OPTION(c, cpp) ref(o.c),
+#define KNEECTL_OPTION_X KNEECTL_FUZZ_OPTION
+  const FieldRef fields[] = {ref(o.struct_size), KNEECTL_OPTIONS_FIELDS(KNEECTL_FUZZ_OPTION)};
+#undef KNEECTL_OPTION_X
+#undef KNEECTL_FUZZ_OPTION
+  perturb_one(fields[in.u8() % (sizeof fields / sizeof fields[0])], in, true);
 }
 
 // The command an error return must leave: the safe state (kneectl.h).

@@ -29,12 +29,7 @@ void supervisor_probe_init(const kneectl_params& p) noexcept {
 [[gnu::noinline]] void supervisor_probe(const kneectl_sample& in, const kneectl_command& cmd) noexcept {
   if (g_supervisor == nullptr) return;
   const kneectl::SafetySupervisor<float>& sup = *g_supervisor;
-  kneectl::SensorSample<float> s{};
-  s.theta_rad = in.theta_rad;
-  s.sequence = in.sequence;
-  s.has_sequence = in.has_sequence != 0u;
-  s.missed_ticks = in.missed_ticks;
-  s.emergency_stop = in.emergency_stop != 0u;
+  const kneectl::SensorSample<float> s = kneectl::c_fields::from_c(in);  // as kneectl_tick_sample reads it
   std::uint32_t bits = sup.check_sample(g_state, s, cmd.tick);
   sup.check_estimate(g_state, cmd.fatigue_estimate, cmd.tick);
   const kneectl::SafeOutput<float> out =

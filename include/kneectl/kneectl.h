@@ -20,7 +20,8 @@
  * struct_size (set by kneectl_default_params()); a params whose struct_size
  * is not this library's sizeof(kneectl_params) is refused. Layout rule: fields
  * are only appended; any change to a struct's layout or meaning bumps
- * KNEECTL_API_VERSION (kneectl_c.cpp asserts every size and offset).
+ * KNEECTL_API_VERSION (kneectl_c.cpp asserts every size; the ctest
+ * capi_abi_layout holds every offset to tests/data/capi_abi_layout.txt).
  *
  * Validation errors name the C field path, e.g. "scheduler.period_ticks",
  * "safety.max_current_mA".

@@ -84,6 +84,13 @@
   X(model.c2, model.muscle.c2)                            \
   X(model.c3, model.muscle.c3)
 
+// kneectl_sample -> SensorSample<float> and Command<float> -> kneectl_command:
+// X(name), the same member name on both sides.
+#define KNEECTL_SAMPLE_FIELDS(X) X(theta_rad) X(sequence) X(has_sequence) X(missed_ticks) X(emergency_stop)
+#define KNEECTL_COMMAND_FIELDS(X)                                                                        \
+  X(tick) X(stage) X(reference_rad) X(error_rad) X(motor_torque_Nm) X(u_fes) X(current_mA) X(fatigue_estimate) \
+      X(mode) X(status) X(fault)
+
 namespace kneectl::c_fields {
 
 // One field's value across the C / C++ boundary. A C integer read into an
@@ -139,8 +146,22 @@ constexpr void from_c(const kneectl_safety_params& p, SafetyConfig<Scalar>& k) n
   KNEECTL_SAFETY_PARAMS_FIELDS(KNEECTL_SAFETY_ONLY_FROM_C)
 }
 
+// One tick's sample in (the C API and the firmware's supervisor probe) and
+// its command out.
+#define KNEECTL_SAMPLE_FROM_C(name) s.name = convert<decltype(s.name)>(c.name);
+#define KNEECTL_COMMAND_TO_C(name) p.name = convert<decltype(p.name)>(k.name);
+[[nodiscard]] constexpr SensorSample<float> from_c(const kneectl_sample& c) noexcept {
+  SensorSample<float> s{};
+  KNEECTL_SAMPLE_FIELDS(KNEECTL_SAMPLE_FROM_C)
+  return s;
+}
+constexpr void to_c(const Command<float>& k, kneectl_command& p) noexcept { KNEECTL_COMMAND_FIELDS(KNEECTL_COMMAND_TO_C) }
+#undef KNEECTL_SAMPLE_FROM_C
+#undef KNEECTL_COMMAND_TO_C
+
 // The lists cover the structs: the fields' sizes add up to the struct's
-// (the C structs have no interior padding; kneectl_c.cpp asserts offsets).
+// (the C structs have no interior padding; tests/capi/capi_abi_layout_test.cpp
+// holds every offset to tests/data/capi_abi_layout.txt).
 #define KNEECTL_SIZE_OF(c, cpp) +sizeof(kneectl_params{}.c)
 #define KNEECTL_SAFETY_SIZE_OF(type, name) +sizeof(type)
 #define KNEECTL_OPTION_SIZE_OF(c, cpp) +sizeof(kneectl_options{}.c)
@@ -157,6 +178,14 @@ static_assert(sizeof(std::uint32_t) KNEECTL_PARAMS_FIELDS(KNEECTL_SIZE_OF) + siz
 static_assert(sizeof(std::uint32_t) KNEECTL_OPTIONS_FIELDS(KNEECTL_OPTION_SIZE_OF) == sizeof(kneectl_options),
               "KNEECTL_OPTIONS_FIELDS misses a field of kneectl_options");
 #undef KNEECTL_OPTION_X
+#define KNEECTL_MEMBER_SIZE_OF(name) +sizeof(kneectl_sample{}.name)
+static_assert(0 KNEECTL_SAMPLE_FIELDS(KNEECTL_MEMBER_SIZE_OF) == sizeof(kneectl_sample),
+              "KNEECTL_SAMPLE_FIELDS misses a field of kneectl_sample");
+#undef KNEECTL_MEMBER_SIZE_OF
+#define KNEECTL_MEMBER_SIZE_OF(name) +sizeof(kneectl_command{}.name)
+static_assert((0 KNEECTL_COMMAND_FIELDS(KNEECTL_MEMBER_SIZE_OF) + 7) / 8 * 8 == sizeof(kneectl_command),
+              "KNEECTL_COMMAND_FIELDS misses a field of kneectl_command");
+#undef KNEECTL_MEMBER_SIZE_OF
 #undef KNEECTL_SIZE_OF
 #undef KNEECTL_SAFETY_SIZE_OF
 #undef KNEECTL_OPTION_SIZE_OF

@@ -42,110 +42,26 @@ static_assert(std::is_trivially_destructible_v<Controller>, "storage is reused w
 static_assert(sizeof(kneectl::ControllerState<float>) <= 256, "controller run state grew");
 
 // ---- layout (ABI) -------------------------------------------------------------
-// Every struct's size and every field's offset, identical on the targets
-// (AAPCS Cortex-M, x86-64, AArch64: uint64_t 8-aligned); the structs have no
-// interior padding. A change here is an ABI change: append fields only and
-// bump KNEECTL_API_VERSION.
+// Every struct's size, identical on the targets (AAPCS Cortex-M, x86-64,
+// AArch64: uint64_t 8-aligned), asserted here for every compiler that builds
+// the library, the firmware's included; the structs have no interior padding.
+// Every field's offset is generated from the field lists and held to
+// tests/data/capi_abi_layout.txt by the ctest capi_abi_layout. A change to
+// either is an ABI change: append fields only and bump KNEECTL_API_VERSION.
 static_assert(KNEECTL_API_VERSION == 3u, "layout below is API version 3 (v1; storage 1280 B in v2, 4096 B in v3)");
-#define KNEECTL_AT(type, field, offset) static_assert(offsetof(type, field) == (offset), #type "." #field)
 static_assert(sizeof(kneectl_reference_params) == 28);
-KNEECTL_AT(kneectl_reference_params, type, 0);
-KNEECTL_AT(kneectl_reference_params, target_rad, 4);
-KNEECTL_AT(kneectl_reference_params, ramp_s, 8);
-KNEECTL_AT(kneectl_reference_params, slope_rad_s, 12);
-KNEECTL_AT(kneectl_reference_params, offset_rad, 16);
-KNEECTL_AT(kneectl_reference_params, amplitude_rad, 20);
-KNEECTL_AT(kneectl_reference_params, frequency_hz, 24);
 static_assert(sizeof(kneectl_pid_params) == 20);
-KNEECTL_AT(kneectl_pid_params, kp, 0);
-KNEECTL_AT(kneectl_pid_params, ki, 4);
-KNEECTL_AT(kneectl_pid_params, kd, 8);
-KNEECTL_AT(kneectl_pid_params, output_min, 12);
-KNEECTL_AT(kneectl_pid_params, output_max, 16);
 static_assert(sizeof(kneectl_scheduler_params) == 24);
-KNEECTL_AT(kneectl_scheduler_params, type, 0);
-KNEECTL_AT(kneectl_scheduler_params, fatigue_threshold, 4);
-KNEECTL_AT(kneectl_scheduler_params, dwell_ticks, 8);
-KNEECTL_AT(kneectl_scheduler_params, period_ticks, 16);
 static_assert(sizeof(kneectl_observer_params) == 20);
-KNEECTL_AT(kneectl_observer_params, activation_tau_s, 0);
-KNEECTL_AT(kneectl_observer_params, fatigue_tau_s, 4);
-KNEECTL_AT(kneectl_observer_params, recovery_tau_s, 8);
-KNEECTL_AT(kneectl_observer_params, mu_min, 12);
-KNEECTL_AT(kneectl_observer_params, substeps, 16);
 static_assert(sizeof(kneectl_stimulator_params) == 8);
-KNEECTL_AT(kneectl_stimulator_params, threshold_current_mA, 0);
-KNEECTL_AT(kneectl_stimulator_params, saturation_current_mA, 4);
 static_assert(sizeof(kneectl_safety_params) == 52);
-KNEECTL_AT(kneectl_safety_params, max_current_mA, 0);
-KNEECTL_AT(kneectl_safety_params, max_torque_Nm, 4);
-KNEECTL_AT(kneectl_safety_params, max_torque_rate_Nm_s, 8);
-KNEECTL_AT(kneectl_safety_params, theta_min_rad, 12);
-KNEECTL_AT(kneectl_safety_params, theta_max_rad, 16);
-KNEECTL_AT(kneectl_safety_params, theta_margin_rad, 20);
-KNEECTL_AT(kneectl_safety_params, max_speed_rad_s, 24);
-KNEECTL_AT(kneectl_safety_params, max_step_rad, 28);
-KNEECTL_AT(kneectl_safety_params, max_repeated_samples, 32);
-KNEECTL_AT(kneectl_safety_params, max_missing_samples, 36);
-KNEECTL_AT(kneectl_safety_params, max_missed_ticks, 40);
-KNEECTL_AT(kneectl_safety_params, fault_damping_Nm_s_rad, 44);
-KNEECTL_AT(kneectl_safety_params, max_fault_damping_torque_Nm, 48);  // issue 19, in kneectl_params' tail padding
 static_assert(sizeof(kneectl_params) == 184);  // 184 B of fields (180 B + tail padding to 8 before issue 19)
-KNEECTL_AT(kneectl_params, struct_size, 0);    // first, in every version
-KNEECTL_AT(kneectl_params, rate_hz, 4);
-KNEECTL_AT(kneectl_params, reference, 8);
-KNEECTL_AT(kneectl_params, motor_pid, 36);
-KNEECTL_AT(kneectl_params, fes_pid, 56);
-KNEECTL_AT(kneectl_params, transfer, 76);
-KNEECTL_AT(kneectl_params, scheduler, 80);
-KNEECTL_AT(kneectl_params, observer, 104);
-KNEECTL_AT(kneectl_params, stimulator, 124);
-KNEECTL_AT(kneectl_params, safety, 132);
 static_assert(sizeof(kneectl_sample) == 20);
-KNEECTL_AT(kneectl_sample, theta_rad, 0);
-KNEECTL_AT(kneectl_sample, sequence, 4);
-KNEECTL_AT(kneectl_sample, has_sequence, 8);
-KNEECTL_AT(kneectl_sample, missed_ticks, 12);
-KNEECTL_AT(kneectl_sample, emergency_stop, 16);
 static_assert(sizeof(kneectl_command) == 56);  // 52 B of fields + tail padding to 8
-KNEECTL_AT(kneectl_command, tick, 0);
-KNEECTL_AT(kneectl_command, stage, 8);
-KNEECTL_AT(kneectl_command, reference_rad, 16);
-KNEECTL_AT(kneectl_command, error_rad, 20);
-KNEECTL_AT(kneectl_command, motor_torque_Nm, 24);
-KNEECTL_AT(kneectl_command, u_fes, 28);
-KNEECTL_AT(kneectl_command, current_mA, 32);
-KNEECTL_AT(kneectl_command, fatigue_estimate, 36);
-KNEECTL_AT(kneectl_command, mode, 40);
-KNEECTL_AT(kneectl_command, status, 44);
-KNEECTL_AT(kneectl_command, fault, 48);
 static_assert(sizeof(kneectl_pid_options) == 24);
-KNEECTL_AT(kneectl_pid_options, anti_windup, 0);
-KNEECTL_AT(kneectl_pid_options, tracking_time_constant_s, 4);
-KNEECTL_AT(kneectl_pid_options, integral_min, 8);
-KNEECTL_AT(kneectl_pid_options, integral_max, 12);
-KNEECTL_AT(kneectl_pid_options, derivative_filter_tau_s, 16);
-KNEECTL_AT(kneectl_pid_options, derivative_on, 20);
 static_assert(sizeof(kneectl_model_params) == 64);
-KNEECTL_AT(kneectl_model_params, mass_kg, 0);
-KNEECTL_AT(kneectl_model_params, phi0_rad, 20);
-KNEECTL_AT(kneectl_model_params, c0, 48);
-KNEECTL_AT(kneectl_model_params, c3, 60);
 static_assert(sizeof(kneectl_options) == 140);
-KNEECTL_AT(kneectl_options, struct_size, 0);
-KNEECTL_AT(kneectl_options, recovery_threshold, 4);
-KNEECTL_AT(kneectl_options, motor_pid, 8);
-KNEECTL_AT(kneectl_options, fes_pid, 32);
-KNEECTL_AT(kneectl_options, handover_type, 56);
-KNEECTL_AT(kneectl_options, feedforward, 60);
-KNEECTL_AT(kneectl_options, preactivate_s, 64);
-KNEECTL_AT(kneectl_options, fade_s, 68);
-KNEECTL_AT(kneectl_options, fatigue_source, 72);
-KNEECTL_AT(kneectl_options, model, 76);
 static_assert(sizeof(kneectl_controller) == KNEECTL_CONTROLLER_STORAGE_BYTES + 8);
-KNEECTL_AT(kneectl_controller, storage, 0);
-KNEECTL_AT(kneectl_controller, initialized, KNEECTL_CONTROLLER_STORAGE_BYTES);
-#undef KNEECTL_AT
 
 // ---- codes shared with the core -------------------------------------------------
 namespace st = kneectl::status;
@@ -213,15 +129,8 @@ static_assert(KNEECTL_TRANSFER_RESET == static_cast<int>(kneectl::TransferPolicy
 // The params and options fields: kneectl_fields.hpp's lists, both ways.
 using kneectl::c_fields::c_path;
 
-kneectl::SensorSample<float> from_c(const kneectl_sample& c) noexcept {
-  kneectl::SensorSample<float> s{};
-  s.theta_rad = c.theta_rad;
-  s.sequence = c.sequence;
-  s.has_sequence = c.has_sequence != 0u;
-  s.missed_ticks = c.missed_ticks;
-  s.emergency_stop = c.emergency_stop != 0u;
-  return s;
-}
+using kneectl::c_fields::from_c;  // kneectl_sample
+using kneectl::c_fields::to_c;    // kneectl_command
 
 // ---- validation ---------------------------------------------------------------------
 // ControllerConfig::validate() names the member and its section
@@ -271,20 +180,6 @@ Controller* controller_of(kneectl_controller* ctrl) noexcept {
 
 const Controller* controller_of(const kneectl_controller* ctrl) noexcept {
   return std::launder(reinterpret_cast<const Controller*>(ctrl->storage.bytes));
-}
-
-void to_c(const kneectl::Command<float>& c, kneectl_command& command) noexcept {
-  command.tick = c.tick;
-  command.stage = c.stage;
-  command.reference_rad = c.reference_rad;
-  command.error_rad = c.error_rad;
-  command.motor_torque_Nm = c.motor_torque_Nm;
-  command.u_fes = c.u_fes;
-  command.current_mA = c.current_mA;
-  command.fatigue_estimate = c.fatigue_estimate;
-  command.mode = static_cast<std::uint32_t>(c.mode);
-  command.status = c.status;
-  command.fault = static_cast<std::uint32_t>(c.fault);
 }
 
 // ---- the latch across re-init and reset (issue 20) --------------------------------

@@ -52,3 +52,11 @@ if(CMAKE_C_COMPILER_LOADED)
             ${CMAKE_CURRENT_SOURCE_DIR}/capi_v1_test.c)
   set_tests_properties(capi_storage_size_override_from_source_compiles PROPERTIES LABELS capi)
 endif()
+
+# Issue 19: the C structs' layout, generated from the field lists, held to
+# tests/data/capi_abi_layout.txt (regenerate with `capi_abi_layout --print`
+# only for an intended ABI change).
+add_executable(capi_abi_layout capi_abi_layout.cpp)
+target_link_libraries(capi_abi_layout PRIVATE kneectl::core kneectl_warnings)
+add_test(NAME capi_abi_layout COMMAND capi_abi_layout ${PROJECT_SOURCE_DIR}/tests/data/capi_abi_layout.txt)
+set_tests_properties(capi_abi_layout PROPERTIES LABELS capi)

@@ -64,6 +64,7 @@ TEST(CapiAdversarial, RandomCapsGainsAndHostileSampleStreamsKeepEveryInvariant) 
     p.safety.max_torque_Nm = rng.uniform(5.0f, 60.0f);
     if (rng.below(2) == 0) p.safety.max_torque_rate_Nm_s = rng.uniform(20.0f, 2000.0f);
     if (rng.below(2) == 0) p.safety.fault_damping_Nm_s_rad = rng.uniform(0.0f, 26.0f);
+    if (rng.below(2) == 0) p.safety.max_fault_damping_torque_Nm = rng.uniform(0.5f, 20.0f);  // issue 19's cap
     p.safety.theta_max_rad = rng.uniform(62.0f, 90.0f) * kDegToRad;
     ASSERT_EQ(kneectl_validate_params(&p, nullptr, nullptr), KNEECTL_OK);
     kneectl_params bad = p;
@@ -189,6 +190,10 @@ TEST(CapiAdversarial, RandomCapsGainsAndHostileSampleStreamsKeepEveryInvariant) 
         latched = cmd.fault;
         ++n.faulted_ticks;
         ASSERT_TRUE(is_safe(cmd)) << "tick " << k;
+        // The damping torque while faulted stays under its own cap, when set.
+        if (p.safety.max_fault_damping_torque_Nm > 0.0f) {
+          ASSERT_LE(std::fabs(cmd.motor_torque_Nm), p.safety.max_fault_damping_torque_Nm) << "tick " << k;
+        }
       }
       // Caps.
       ASSERT_LE(cmd.current_mA, p.safety.max_current_mA) << "tick " << k;
