@@ -3,7 +3,7 @@
 // drive the model open loop; Ceres fits the --fit keys to the recorded angle.
 //
 //   knee_fit --config BASE.yaml --trial A.csv [--trial B.csv ...] --fit KEY[,KEY...]
-//            [--validate C.csv ...] [--out patient.yaml] [--report-json R.json]
+//            [--validate C.csv ...] [--out patient.yaml] [--report-json R.json] [--max-iterations N]
 //
 // Exit codes: 0 fitted; 2 usage; 3 bad input (BASE, a trial, a key: one
 // line naming the file and line or key; nothing written); 4 no convergence
@@ -77,6 +77,8 @@ int main(int argc, char** argv) {
   app.add_option("--validate", request.validate, "a held-out trial CSV: its RMS is reported; repeatable");
   app.add_option("--out", out_path, "write the fitted patient as YAML (extends: BASE)");
   app.add_option("--report-json", report_path, "also write the report as JSON");
+  app.add_option("--max-iterations", request.max_iterations,
+                 "Levenberg-Marquardt iterations per stage (default 100); a fit stopped by the cap exits 4");
   if (const std::optional<int> stop = parse(app, kProgram, argc, argv)) return *stop;
   for (std::string& k : keys) {
     while (!k.empty() && k.back() == ' ') k.pop_back();

@@ -35,6 +35,12 @@ constexpr std::size_t kMaxKeys = 24;
 // Each fitted key is start · e^q; q is bounded so a bad step cannot leave the
 // model's physical range: at most 3 times or a third of BASE's value.
 constexpr double kMaxLogStep = 1.0986122886681098;  // ln 3
+// The search may integrate with fewer RK4 substeps than BASE's when, at the
+// start, the replay's θ stays this close to BASE's on every row: 1/300 of a
+// 0.3° sensor's noise. The optimum and its covariance are BASE's integration.
+constexpr double kSearchErrorDeg = 1e-3;
+// The whiteness check's block: residual means over 0.1 s (docs/identification.md).
+constexpr double kBlockS = 0.1;
 
 // The patient the replay runs: the plant, its eq 4 and the fit-only strength.
 template <typename T>
@@ -288,10 +294,14 @@ Trial read_trial(const std::string& file, double rate_hz) {
 struct Residuals {
   double sum_sq = 0, lag_sum = 0;
   std::size_t n = 0;
+  // The same of the means over blocks of `block` rows.
+  double block_sum_sq = 0, block_lag_sum = 0;
+  std::size_t blocks = 0;
 };
 
 Residuals residuals_at(const Trial& tr, const Patient<double>& base, const std::vector<Field>& fields,
-                       const std::vector<double>& q, double dt_s, std::uint32_t substeps, bool& finite) {
+                       const std::vector<double>& q, double dt_s, std::uint32_t substeps, std::size_t block,
+                       bool& finite) {
   std::vector<double> r(tr.theta_deg.size() - 1);
   finite = replay(tr, base, fields, q.data(), dt_s, substeps, r.data());
   Residuals out;
@@ -301,7 +311,42 @@ Residuals residuals_at(const Trial& tr, const Patient<double>& base, const std::
     if (k > 0) out.lag_sum += r[k] * r[k - 1];
   }
   out.n = r.size();
+  double previous = 0;
+  for (std::size_t b = 0; (b + 1) * block <= r.size(); ++b) {
+    double mean = 0;
+    for (std::size_t k = b * block; k < (b + 1) * block; ++k) mean += r[k];
+    mean /= static_cast<double>(block);
+    out.block_sum_sq += mean * mean;
+    if (b > 0) out.block_lag_sum += mean * previous;
+    previous = mean;
+    ++out.blocks;
+  }
   return out;
+}
+
+// The fewest RK4 substeps (up to BASE's) whose replay at the start stays
+// within kSearchErrorDeg of BASE's on every row of every trial; the gap found.
+std::pair<std::uint32_t, double> search_substeps(const std::vector<Trial>& trials, const Patient<double>& base,
+                                                 const std::vector<Field>& fields, double dt_s,
+                                                 std::uint32_t substeps) {
+  const std::vector<double> q0(fields.size(), 0.0);
+  std::vector<std::vector<double>> reference;
+  for (const Trial& tr : trials) {
+    std::vector<double> r(tr.theta_deg.size() - 1);
+    if (!replay(tr, base, fields, q0.data(), dt_s, substeps, r.data())) return {substeps, 0.0};
+    reference.push_back(std::move(r));
+  }
+  for (std::uint32_t s = 1; s < substeps; ++s) {
+    double gap = 0;
+    bool finite = true;
+    for (std::size_t t = 0; t < trials.size() && finite; ++t) {
+      std::vector<double> r(reference[t].size());
+      finite = replay(trials[t], base, fields, q0.data(), dt_s, s, r.data());
+      for (std::size_t k = 0; k < r.size() && finite; ++k) gap = std::max(gap, std::abs(r[k] - reference[t][k]));
+    }
+    if (finite && gap <= kSearchErrorDeg) return {s, gap};
+  }
+  return {substeps, 0.0};
 }
 
 using fit_text::fixed;
@@ -326,6 +371,7 @@ FitReport fit(const FitRequest& request) {
   if (request.trials.empty()) throw FitInputError("--trial: expected at least one trial");
   if (request.keys.empty()) throw FitInputError("--fit: expected at least one config key");
   if (request.keys.size() > kMaxKeys) throw FitInputError("--fit: at most " + std::to_string(kMaxKeys) + " keys");
+  if (request.max_iterations < 1) throw FitInputError("--max-iterations: expected at least 1");
 
   Patient<double> base;
   base.plant = scenario.loop.plant;
@@ -353,6 +399,15 @@ FitReport fit(const FitRequest& request) {
 
   const double dt_s = 1.0 / scenario.rate_hz;
   const std::uint32_t substeps = scenario.loop.substeps;
+  // The search (stages 1-3) integrates with fewer substeps when that is as
+  // good to far below the noise; a last LM pass at BASE's substeps (a step
+  // or two from there) gives the optimum and the covariance, so the result
+  // is BASE's integration's (docs/identification.md, "Speed").
+  const std::pair<std::uint32_t, double> chosen = search_substeps(trials, base, fields, dt_s, substeps);
+  const std::uint32_t coarse_substeps = chosen.first;
+  report.substeps = substeps;
+  report.search_substeps = coarse_substeps;
+  report.search_error_deg = chosen.second;
   const std::vector<double> q0(n_keys, 0.0);
   std::vector<double> q = q0;
 
@@ -363,7 +418,7 @@ FitReport fit(const FitRequest& request) {
   options.minimizer_type = ceres::TRUST_REGION;
   options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 100;
+  options.max_num_iterations = request.max_iterations;
   // Far below what the data can tell (relative 1-sigma ~1e-4 at best), so a
   // converged fit has stopped moving for good.
   options.function_tolerance = 1e-10;
@@ -388,11 +443,11 @@ FitReport fit(const FitRequest& request) {
   };
   // One residual block per trial on the parameter vector `x` of the keys `use_fields`.
   const auto build = [&](ceres::Problem& problem, const std::vector<Trial>& use, const std::vector<Field>& use_fields,
-                         std::vector<double>& x) {
+                         std::vector<double>& x, std::uint32_t steps) {
     std::size_t n = 0;
     for (const Trial& tr : use) {
       auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
-          new TrialResidual{&tr, &base, &use_fields, dt_s, substeps});
+          new TrialResidual{&tr, &base, &use_fields, dt_s, steps});
       cost->AddParameterBlock(static_cast<int>(x.size()));
       cost->SetNumResiduals(static_cast<int>(tr.theta_deg.size() - 1));
       problem.AddResidualBlock(cost, nullptr, x.data());
@@ -440,7 +495,7 @@ FitReport fit(const FitRequest& request) {
     ceres::Problem problem;
     for (const Trial& tr : use) {
       auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
-          new TrialResidual{&tr, &shifted, &free_fields, dt_s, substeps});
+          new TrialResidual{&tr, &shifted, &free_fields, dt_s, coarse_substeps});
       cost->AddParameterBlock(static_cast<int>(x.size()));
       cost->SetNumResiduals(static_cast<int>(tr.theta_deg.size() - 1));
       problem.AddResidualBlock(cost, nullptr, x.data());
@@ -462,8 +517,17 @@ FitReport fit(const FitRequest& request) {
   };
   stage(halves, {Field::saturation_current_mA, Field::recovery_tau_s});
   stage(trials, {Field::recovery_tau_s});
+  if (coarse_substeps < substeps) {
+    // Stage 3 with the search's substeps, full tolerance; the pass below polishes.
+    ceres::Problem search;
+    static_cast<void>(build(search, trials, fields, q, coarse_substeps));
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &search, &summary);
+    stage_iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
+    stage_evaluations += summary.num_residual_evaluations + summary.num_jacobian_evaluations;
+  }
   ceres::Problem problem;
-  const std::size_t n_residuals = build(problem, trials, fields, q);
+  const std::size_t n_residuals = build(problem, trials, fields, q, substeps);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   report.converged = summary.termination_type == ceres::CONVERGENCE;
@@ -508,19 +572,24 @@ FitReport fit(const FitRequest& request) {
 
   // Residual statistics at the optimum, and the same trials with BASE's values.
   Residuals all;
+  const std::size_t block = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(kBlockS * scenario.rate_hz)));
+  report.block_s = static_cast<double>(block) * dt_s;
   const auto trial_result = [&](const Trial& tr, Residuals* pool) {
     FitTrialResult r;
     r.file = tr.file;
     r.rows = tr.theta_deg.size();
     bool finite = true;
-    const Residuals at_fit = residuals_at(tr, base, fields, q, dt_s, substeps, finite);
+    const Residuals at_fit = residuals_at(tr, base, fields, q, dt_s, substeps, block, finite);
     r.rms_deg = finite ? std::sqrt(at_fit.sum_sq / static_cast<double>(at_fit.n)) : std::numeric_limits<double>::quiet_NaN();
     if (pool != nullptr) {
       pool->sum_sq += at_fit.sum_sq;
       pool->lag_sum += at_fit.lag_sum;
       pool->n += at_fit.n;
+      pool->block_sum_sq += at_fit.block_sum_sq;
+      pool->block_lag_sum += at_fit.block_lag_sum;
+      pool->blocks += at_fit.blocks;
     }
-    const Residuals at_start = residuals_at(tr, base, fields, q0, dt_s, substeps, finite);
+    const Residuals at_start = residuals_at(tr, base, fields, q0, dt_s, substeps, block, finite);
     r.start_rms_deg =
         finite ? std::sqrt(at_start.sum_sq / static_cast<double>(at_start.n)) : std::numeric_limits<double>::quiet_NaN();
     return r;
@@ -529,6 +598,8 @@ FitReport fit(const FitRequest& request) {
   for (const Trial& tr : held_out) report.validate.push_back(trial_result(tr, nullptr));
   report.residual_rms_deg = all.n > 0 ? std::sqrt(all.sum_sq / static_cast<double>(all.n)) : 0.0;
   report.residual_lag1 = all.sum_sq > 0 ? all.lag_sum / all.sum_sq : 0.0;
+  report.residual_lag1_blocks = all.block_sum_sq > 0 ? all.block_lag_sum / all.block_sum_sq : 0.0;
+  report.blocks = all.blocks;
 
   // What the data cannot tell, and what the residuals say about the model.
   if (!report.converged) report.warnings.push_back("no convergence: " + report.termination);
@@ -546,15 +617,18 @@ FitReport fit(const FitRequest& request) {
         report.warnings.push_back(p.key + " and " + report.parameters[j].key + ": correlation " +
                                   fixed(report.correlation[i][j], 4) + ": the trials cannot tell them apart");
   }
-  // Not white: above 0.5 (the rule), or above 0.1 when that is also
-  // more than 10 times white noise's spread of 1/sqrt(N). The second arm
-  // catches the issue's own mismatch case (mass +5 %, c3 +60 % left out:
-  // 0.28 at 0.3 deg noise, where LM absorbs part of it into the fitted keys);
-  // a right model gives ~0.005 (docs/identification.md).
-  const double white_spread = 1.0 / std::sqrt(static_cast<double>(std::max<std::size_t>(all.n, 1)));
-  if (report.residual_lag1 > 0.5 || (report.residual_lag1 > 0.1 && report.residual_lag1 > 10 * white_spread))
-    report.warnings.push_back("residuals not white: lag-1 autocorrelation " + fixed(report.residual_lag1, 3) +
-                              " (white noise: 0 +- " + fixed(white_spread, 2) +
+  // Not white: the rule, lag-1 autocorrelation above 0.5, on the
+  // residual's 0.1 s means. Per row, a 0.3 deg sensor's white noise swamps a
+  // model error (smooth over the model's ~0.2 s time constants) that LM
+  // leaves at a fraction of the noise, and the lag-1 reads that fraction
+  // (0.28 for the issue's own mismatch case); block means keep the model
+  // error and cut the noise's variance by the block's rows (10 at 100 Hz).
+  // White noise gives 0 +- 1/sqrt(blocks) (docs/identification.md).
+  const double white_spread = 1.0 / std::sqrt(static_cast<double>(std::max<std::size_t>(all.blocks, 1)));
+  if (report.residual_lag1_blocks > 0.5)
+    report.warnings.push_back("residuals not white: lag-1 autocorrelation of the " + fixed(report.block_s, 3) +
+                              " s means " + fixed(report.residual_lag1_blocks, 3) + " > 0.5 (white noise: 0 +- " +
+                              fixed(white_spread, 2) +
                               "): a model or protocol mismatch (a key left out of --fit may be wrong)");
   const double threshold_mA = fitted.stimulator.threshold_current_mA;
   for (const Trial& tr : trials) {

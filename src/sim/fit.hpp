@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@ struct FitRequest {
   std::vector<std::string> trials;        // fitted
   std::vector<std::string> keys;          // --fit, config key paths (plant.*, plant.muscle.strength)
   std::vector<std::string> validate;      // held out: RMS only
+  int max_iterations = 100;               // LM iterations per stage (--max-iterations); a cap hit is exit 4
 };
 
 struct FitParameter {
@@ -50,11 +52,19 @@ struct FitReport {
   std::vector<FitParameter> parameters;
   std::vector<std::vector<double>> correlation;  // parameters × parameters (NaN when unavailable)
   double residual_rms_deg = 0;        // over every fitted trial's rows after the first
-  double residual_lag1 = 0;           // lag-1 autocorrelation of those residuals (within each trial)
+  double residual_lag1 = 0;           // lag-1 autocorrelation of those residuals, per row (within each trial)
+  // The same of the residual's means over 0.1 s blocks (within each trial):
+  // the "residuals not white" warning's figure (docs/identification.md).
+  double residual_lag1_blocks = 0;
+  double block_s = 0;                 // the block length (whole ticks of BASE's rate)
+  std::size_t blocks = 0;             // how many blocks (white noise: 0 +- 1/sqrt(blocks))
   std::vector<FitTrialResult> trials;
   std::vector<FitTrialResult> validate;
   int iterations = 0;
   int evaluations = 0;  // residual + Jacobian evaluations
+  std::uint32_t search_substeps = 0;  // RK4 substeps of the search (error-controlled, <= BASE's)
+  std::uint32_t substeps = 0;         // BASE's: the optimum and its covariance
+  double search_error_deg = 0;        // max |θ| gap, search vs BASE's substeps, at the start
   double wall_time_s = 0;
   bool converged = false;
   std::string termination;  // Ceres' message

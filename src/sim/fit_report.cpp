@@ -73,7 +73,9 @@ std::string report_json(const FitReport& r) {
     o += "]";
   }
   o += "\n  ],\n  \"residual_rms_deg\": " + json_number(r.residual_rms_deg) +
-       ",\n  \"residual_lag1_autocorrelation\": " + json_number(r.residual_lag1) + ",\n";
+       ",\n  \"residual_lag1_autocorrelation\": " + json_number(r.residual_lag1) +
+       ",\n  \"residual_block_s\": " + json_number(r.block_s) + ",\n  \"residual_blocks\": " + std::to_string(r.blocks) +
+       ",\n  \"residual_block_lag1_autocorrelation\": " + json_number(r.residual_lag1_blocks) + ",\n";
   const auto trials = [&o](const char* name, const std::vector<FitTrialResult>& list) {
     o += std::string("  \"") + name + "\": [";
     for (std::size_t i = 0; i < list.size(); ++i)
@@ -85,6 +87,8 @@ std::string report_json(const FitReport& r) {
   trials("trials", r.trials);
   trials("validate", r.validate);
   o += "  \"iterations\": " + std::to_string(r.iterations) + ",\n  \"evaluations\": " + std::to_string(r.evaluations) +
+       ",\n  \"search_substeps\": " + std::to_string(r.search_substeps) + ",\n  \"substeps\": " +
+       std::to_string(r.substeps) + ",\n  \"search_error_deg\": " + json_number(r.search_error_deg) +
        ",\n  \"wall_time_s\": " + json_number(r.wall_time_s) + ",\n  \"converged\": " +
        (r.converged ? "true" : "false") + ",\n  \"termination\": " + json_string(r.termination) +
        ",\n  \"warnings\": [";
@@ -118,7 +122,9 @@ std::string report_text(const FitReport& r) {
     }
     o += "\n";
   }
-  o += "  residual RMS " + fixed(r.residual_rms_deg, 5) + " deg, lag-1 autocorrelation " + fixed(r.residual_lag1, 4) + "\n";
+  o += "  residual RMS " + fixed(r.residual_rms_deg, 5) + " deg, lag-1 autocorrelation " + fixed(r.residual_lag1, 4) +
+       " per row, " + fixed(r.residual_lag1_blocks, 4) + " of the " + fixed(r.block_s, 3) + " s means (" +
+       std::to_string(r.blocks) + ")\n";
   for (const FitTrialResult& t : r.trials)
     o += "  trial " + t.file + ": " + std::to_string(t.rows) + " rows, RMS " + fixed(t.rms_deg, 5) + " deg (BASE: " +
          fixed(t.start_rms_deg, 5) + " deg)\n";
@@ -171,7 +177,7 @@ std::string patient_yaml(const FitReport& r, const std::string& out_path) {
   std::string o = "# Fitted by knee_fit (issue 21, docs/identification.md) from:";
   for (const FitTrialResult& t : r.trials) o += " " + t.file;
   o += "\n# residual RMS " + fixed(r.residual_rms_deg, 4) + " deg, lag-1 autocorrelation " +
-       fixed(r.residual_lag1, 3) + (r.warnings.empty() ? ", no warnings" : ", " + std::to_string(r.warnings.size()) + " warning(s) (see the report)") +
+       fixed(r.residual_lag1, 3) + " (" + fixed(r.block_s, 3) + " s means: " + fixed(r.residual_lag1_blocks, 3) + ")" + (r.warnings.empty() ? ", no warnings" : ", " + std::to_string(r.warnings.size()) + " warning(s) (see the report)") +
        ".\n# The fitted keys are the patient (plant.*) and the controller's model of it\n"
        "# (controller.model.*); every other key is the base file's.\nextends: " +
        base + "\n";

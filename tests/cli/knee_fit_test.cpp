@@ -273,6 +273,10 @@ TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
   // The residual is the noise: RMS ≈ 0.3° and white.
   EXPECT_NEAR(report.residual_rms_deg, 0.3, 0.01);
   EXPECT_LT(std::abs(report.residual_lag1), 0.05);
+  // And white at 0.1 s too (0 +- 1/sqrt(1000) blocks): no warning says otherwise.
+  EXPECT_EQ(report.blocks, 1000u);
+  EXPECT_LT(std::abs(report.residual_lag1_blocks), 0.15);
+  for (const std::string& w : report.warnings) EXPECT_EQ(w.find("not white"), std::string::npos) << w;
   int within_3_sigma = 0;
   for (const kneectl::FitParameter& p : report.parameters) {
     const double truth = truth_of(p.key);
@@ -359,13 +363,47 @@ TEST(KneeFit, WronglyFixedKeysAreFlaggedAsNotWhite) {
   for (const std::string& k : kElevenKeys)
     if (k != "plant.shank.mass_kg" && k != "plant.muscle.c3") keys.push_back(k);
   const kneectl::FitReport report = kneectl::fit({kIdentification, {trial}, keys, {}});
-  std::printf("mismatch: residual RMS %.4f deg, lag-1 autocorrelation %.4f\n", report.residual_rms_deg,
-              report.residual_lag1);
+  std::printf("mismatch: residual RMS %.4f deg, lag-1 autocorrelation %.4f per row, %.4f of the 0.1 s means\n",
+              report.residual_rms_deg, report.residual_lag1, report.residual_lag1_blocks);
   bool flagged = false;
   for (const std::string& w : report.warnings) flagged = flagged || w.find("residuals not white") != std::string::npos;
   EXPECT_TRUE(flagged);
-  // Far outside white noise's 0 +- 1/sqrt(N) = 0.01.
-  EXPECT_GT(report.residual_lag1, 0.1);
+  // The rule, on the 0.1 s means (docs/identification.md).
+  EXPECT_GT(report.residual_lag1_blocks, 0.5);
+}
+
+TEST(KneeFit, AnIterationCapExits4AndStillWritesTheReport) {
+  // The CLI test's short trial, fitted from the paper's values with one LM
+  // iteration per stage: Ceres stops at the cap, not at a tolerance.
+  const std::string trial = write_trial(
+      "capped.csv",
+      simulate(kIdentification, {{"simulation.duration_s", "20"}, {"plant.passive.d2", "3.5"},
+                                 {"plant.muscle.activation_tau_s", "0.3"}}),
+      0.3, 5);
+  fs::create_directories(kWork / "capped");
+  const std::string out = (kWork / "capped" / "patient.yaml").string();
+  const std::string report_path = (kWork / "capped" / "report.json").string();
+  fs::remove(out);
+  fs::remove(report_path);
+  const ProcessResult r = knee_fit({"--config", kIdentification, "--trial", trial, "--fit",
+                                    "plant.passive.d2,plant.muscle.activation_tau_s", "--max-iterations", "1", "--out",
+                                    out, "--report-json", report_path});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.out.find("NOT converged"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  std::ifstream json(report_path);
+  const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"converged\": false"), std::string::npos) << text;
+  EXPECT_NE(text.find("no convergence: "), std::string::npos) << text;
+  // The same trial uncapped converges (the cap, not the data, stopped it).
+  const ProcessResult uncapped = knee_fit({"--config", kIdentification, "--trial", trial, "--fit",
+                                           "plant.passive.d2,plant.muscle.activation_tau_s"});
+  EXPECT_EQ(uncapped.exit_code, 0) << uncapped.err;
+  // A cap below 1 is bad input.
+  const ProcessResult zero = knee_fit({"--config", kIdentification, "--trial", trial, "--fit", "plant.passive.d2",
+                                       "--max-iterations", "0"});
+  EXPECT_EQ(zero.exit_code, 3);
+  EXPECT_NE(zero.err.find("--max-iterations"), std::string::npos) << zero.err;
 }
 
 }  // namespace
