@@ -27,6 +27,13 @@ if(TARGET kneectl_sweep)
   target_compile_definitions(kneectl_bench_sweep PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
+# knee_fit's 11-key fit in process (needs apps/'s kneectl_fit, where Ceres built it).
+if(TARGET kneectl_fit)
+  add_executable(kneectl_bench_fit bench_fit.cpp)
+  target_link_libraries(kneectl_bench_fit PRIVATE kneectl_fit kneectl_warnings benchmark::benchmark)
+  target_compile_definitions(kneectl_bench_fit PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+
 # A plain program, no benchmark library, for callgrind: runs a piece of work
 # N times, so (count(2N) - count(N)) / N is the cost of one without start-up.
 add_executable(kneectl_instr instr_count.cpp bench_support.hpp)
@@ -43,6 +50,12 @@ if(KNEECTL_BUILD_TESTS)
       set_tests_properties(${_kneectl_bench}_smoke PROPERTIES LABELS bench)
     endif()
   endforeach()
+  # The fit's smoke runs the two-key fit only (the 11-key one takes seconds).
+  if(TARGET kneectl_bench_fit)
+    add_test(NAME kneectl_bench_fit_smoke
+      COMMAND kneectl_bench_fit --benchmark_min_time=0 --benchmark_filter=^BM_FitTwoKeys)
+    set_tests_properties(kneectl_bench_fit_smoke PROPERTIES LABELS bench)
+  endif()
   add_test(NAME kneectl_instr_smoke COMMAND kneectl_instr tick 100)
   set_tests_properties(kneectl_instr_smoke PROPERTIES LABELS bench PASS_REGULAR_EXPRESSION "allocations 0 ")
 endif()
