@@ -1,6 +1,6 @@
 # Issue 21's identification protocol (docs/identification.md): the paper
 # patient under config/identification_protocol.csv, an open-loop sequence of
-# currents with the motor passive, with every protection of clinical.yaml on.
+# currents and known motor torques, with every protection of clinical.yaml on.
 # Record it (knee_sim, knee_rt or a lab system), then fit the patient with
 # knee_fit. The protocol's currents and torques all lie within clinical.yaml's
 # caps (the loader checks each row), and on the paper patient the knee stays

@@ -39,6 +39,11 @@ constexpr double kMaxLogStep = 1.0986122886681098;  // ln 3
 // start, the replay's θ stays this close to BASE's on every row: 1/300 of a
 // 0.3° sensor's noise. The optimum and its covariance are BASE's integration.
 constexpr double kSearchErrorDeg = 1e-3;
+// Ceres sees z = q + 1, not q: its parameter tolerance is relative to |z|,
+// and with q (0 at the start) a fit that starts at its optimum, as from the
+// patient's own values, would iterate until a step of 1e-16. With z a step
+// below 1e-8 of the value stops it.
+constexpr double kOffset = 1.0;
 // The whiteness check's block: residual means over 0.1 s (docs/identification.md).
 constexpr double kBlockS = 0.1;
 
@@ -182,7 +187,9 @@ struct TrialResidual {
 
   template <typename T>
   bool operator()(T const* const* params, T* residuals) const {
-    return replay(*trial, *base, *fields, params[0], dt_s, substeps, residuals);
+    std::array<T, kMaxKeys> q;
+    for (std::size_t i = 0; i < fields->size(); ++i) q[i] = params[0][i] - T(kOffset);
+    return replay(*trial, *base, *fields, q.data(), dt_s, substeps, residuals);
   }
 };
 
@@ -454,8 +461,8 @@ FitReport fit(const FitRequest& request) {
       n += tr.theta_deg.size() - 1;
     }
     for (std::size_t i = 0; i < x.size(); ++i) {
-      problem.SetParameterLowerBound(x.data(), static_cast<int>(i), -kMaxLogStep);
-      problem.SetParameterUpperBound(x.data(), static_cast<int>(i), upper_bound(use_fields[i]));
+      problem.SetParameterLowerBound(x.data(), static_cast<int>(i), kOffset - kMaxLogStep);
+      problem.SetParameterUpperBound(x.data(), static_cast<int>(i), kOffset + upper_bound(use_fields[i]));
     }
     return n;
   };
@@ -491,7 +498,7 @@ FitReport fit(const FitRequest& request) {
     }
     std::vector<double> x;
     for (std::size_t i = 0; i < n_keys; ++i)
-      if (std::find(held.begin(), held.end(), fields[i]) == held.end()) x.push_back(q[i]);
+      if (std::find(held.begin(), held.end(), fields[i]) == held.end()) x.push_back(q[i] + kOffset);
     ceres::Problem problem;
     for (const Trial& tr : use) {
       auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
@@ -501,8 +508,8 @@ FitReport fit(const FitRequest& request) {
       problem.AddResidualBlock(cost, nullptr, x.data());
     }
     for (std::size_t j = 0; j < x.size(); ++j) {
-      problem.SetParameterLowerBound(x.data(), static_cast<int>(j), -kMaxLogStep);
-      problem.SetParameterUpperBound(x.data(), static_cast<int>(j), upper_bound(free_fields[j]));
+      problem.SetParameterLowerBound(x.data(), static_cast<int>(j), kOffset - kMaxLogStep);
+      problem.SetParameterUpperBound(x.data(), static_cast<int>(j), kOffset + upper_bound(free_fields[j]));
     }
     // Only a start for the next stage: a coarse optimum is enough.
     ceres::Solver::Options coarse = options;
@@ -513,23 +520,26 @@ FitReport fit(const FitRequest& request) {
     stage_iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     stage_evaluations += summary.num_residual_evaluations + summary.num_jacobian_evaluations;
     for (std::size_t i = 0, j = 0; i < n_keys; ++i)
-      if (std::find(held.begin(), held.end(), fields[i]) == held.end()) q[i] = x[j++];
+      if (std::find(held.begin(), held.end(), fields[i]) == held.end()) q[i] = x[j++] - kOffset;
   };
   stage(halves, {Field::saturation_current_mA, Field::recovery_tau_s});
   stage(trials, {Field::recovery_tau_s});
+  std::vector<double> z(n_keys);
+  for (std::size_t i = 0; i < n_keys; ++i) z[i] = q[i] + kOffset;
   if (coarse_substeps < substeps) {
     // Stage 3 with the search's substeps, full tolerance; the pass below polishes.
     ceres::Problem search;
-    static_cast<void>(build(search, trials, fields, q, coarse_substeps));
+    static_cast<void>(build(search, trials, fields, z, coarse_substeps));
     ceres::Solver::Summary summary;
     ceres::Solve(options, &search, &summary);
     stage_iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     stage_evaluations += summary.num_residual_evaluations + summary.num_jacobian_evaluations;
   }
   ceres::Problem problem;
-  const std::size_t n_residuals = build(problem, trials, fields, q, substeps);
+  const std::size_t n_residuals = build(problem, trials, fields, z, substeps);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  for (std::size_t i = 0; i < n_keys; ++i) q[i] = z[i] - kOffset;
   report.converged = summary.termination_type == ceres::CONVERGENCE;
   report.termination = summary.message;
   report.iterations = stage_iterations + summary.num_successful_steps + summary.num_unsuccessful_steps;
@@ -544,9 +554,9 @@ FitReport fit(const FitRequest& request) {
     co.algorithm_type = ceres::DENSE_SVD;
     co.num_threads = 1;
     ceres::Covariance covariance(co);
-    const std::vector<std::pair<const double*, const double*>> blocks{{q.data(), q.data()}};
+    const std::vector<std::pair<const double*, const double*>> blocks{{z.data(), z.data()}};
     if (covariance.Compute(blocks, &problem)) {
-      covariance.GetCovarianceBlock(q.data(), q.data(), cov.data());
+      covariance.GetCovarianceBlock(z.data(), z.data(), cov.data());
       for (double& c : cov) c *= variance;
     } else {
       report.warnings.push_back("the Jacobian at the optimum is rank deficient: some fitted keys are not "

@@ -117,8 +117,10 @@ TEST(OpenLoop, TableDrivesTheCurrentAndTheSupervisorStillBinds) {
   ASSERT_EQ(rows.size(), 10001u);
   EXPECT_EQ(rows[150].current_mA, 0.0);                 // 1.5 s: rest
   EXPECT_NEAR(rows[250].current_mA, 18.5, 1e-12);       // 2.5 s: first step
-  EXPECT_NEAR(rows[3000].current_mA, 22.25, 1e-12);     // 30 s: fatigue hold
-  EXPECT_EQ(rows[6000].tau_motor_Nm, 8.0);              // 60 s: a motor step
+  EXPECT_NEAR(rows[3000].current_mA, 23.75, 1e-12);     // 30 s: fatigue hold
+  EXPECT_EQ(rows[3000].tau_motor_Nm, -5.0);             // against the motor's push
+  EXPECT_EQ(rows[6000].tau_motor_Nm, 13.0);             // 60 s: a motor step
+  EXPECT_EQ(rows[6500].current_mA, 0.0);                // no current in the passive steps
   EXPECT_NEAR(rows[9600].current_mA, 60.0, 1e-12);      // 96 s: a saturating tick
   EXPECT_EQ(rows[9601].current_mA, 0.0);
   for (const kneectl::CsvRow& r : rows) EXPECT_EQ(r.fault, 0) << r.t_s;
@@ -264,11 +266,18 @@ TEST(KneeFit, FromThePatientsOwnParametersItStaysPut) {
   EXPECT_LT(report.residual_rms_deg, 1e-8);
 }
 
-TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
-  const std::string trial = write_trial("hidden.csv", simulate(kIdentification, truth_overrides(kTruth)), 0.3, 21);
-  const std::string out = (kWork / "fitted" / "patient.yaml").string();
-  fs::create_directories(kWork / "fitted");
-  const kneectl::FitReport report = kneectl::fit({kIdentification, {trial}, kElevenKeys, {}});
+// The 11-key fit on three noise draws (seeds 1, 2, 3: the first
+// three, not picked), each its own ctest so that they run in parallel.
+class ElevenKeyFit : public ::testing::TestWithParam<unsigned> {};
+
+kneectl::FitReport eleven_key_fit(unsigned seed) {
+  const std::string trial = write_trial("hidden" + std::to_string(seed) + ".csv",
+                                        simulate(kIdentification, truth_overrides(kTruth)), 0.3, seed);
+  return kneectl::fit({kIdentification, {trial}, kElevenKeys, {}});
+}
+
+TEST_P(ElevenKeyFit, RecoversTheHiddenPatient) {
+  const kneectl::FitReport report = eleven_key_fit(GetParam());
   ASSERT_TRUE(report.converged) << report.termination;
   // The residual is the noise: RMS ≈ 0.3° and white.
   EXPECT_NEAR(report.residual_rms_deg, 0.3, 0.01);
@@ -277,20 +286,34 @@ TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
   EXPECT_EQ(report.blocks, 1000u);
   EXPECT_LT(std::abs(report.residual_lag1_blocks), 0.15);
   for (const std::string& w : report.warnings) EXPECT_EQ(w.find("not white"), std::string::npos) << w;
-  int within_3_sigma = 0;
+  int within_3_sigma = 0, within_1_percent = 0;
   for (const kneectl::FitParameter& p : report.parameters) {
     const double truth = truth_of(p.key);
     ASSERT_TRUE(std::isfinite(p.sigma)) << p.key;
-    if (std::abs(p.value - truth) <= 3 * p.sigma) ++within_3_sigma;
+    const double error = std::abs(p.value - truth);
+    if (error <= 3 * p.sigma) ++within_3_sigma;
+    if (error <= 0.01 * std::abs(truth)) ++within_1_percent;
     // Every key has moved from the start (5–60 % off) at least halfway to the truth.
-    EXPECT_LT(std::abs(p.value - truth), 0.5 * std::abs(truth - p.start)) << p.key;
-    std::printf("fit %-42s truth %-10g value %-12.8g error %+8.4f %% (%+.2f sigma)\n", p.key.c_str(), truth, p.value,
-                100 * (p.value - truth) / truth, (p.value - truth) / p.sigma);
+    EXPECT_LT(error, 0.5 * std::abs(truth - p.start)) << p.key;
+    // The 1 % wherever the reported 1-sigma makes 1 % a 3-sigma
+    // bound (7 of the 11 keys; not d1, c3, recovery_tau_s and phi0_rad, whose
+    // 1-sigma of 1.6, 0.75, 0.75 and 0.35 % the protocol's 100 s and the
+    // passive knee's range limit: docs/identification.md).
+    if (3 * p.rel_sigma <= 0.01) {
+      EXPECT_LE(error, 0.01 * std::abs(truth)) << p.key;
+    }
+    std::printf("fit %-42s truth %-10g value %-12.8g error %+8.4f %% (%+.2f sigma, rel 1-sigma %.3f %%)\n",
+                p.key.c_str(), truth, p.value, 100 * (p.value - truth) / truth, (p.value - truth) / p.sigma,
+                100 * p.rel_sigma);
   }
+  std::printf("seed %u: %d of 11 within 1 %%, %d within 3 sigma\n", GetParam(), within_1_percent, within_3_sigma);
   EXPECT_GE(within_3_sigma, 10);
+  if (GetParam() != 1) return;
 
-  // The patient file: plant.* and controller.model.* carry the fit, and
-  // knee_sim's loader reads it back.
+  // The patient file (once): plant.* and controller.model.* carry the fit,
+  // and knee_sim's loader reads it back.
+  const std::string out = (kWork / "fitted" / "patient.yaml").string();
+  fs::create_directories(kWork / "fitted");
   {
     std::ofstream(out) << kneectl::patient_yaml(report, out);
   }
@@ -314,6 +337,7 @@ TEST(KneeFit, SyntheticElevenKeyFitAndPatientFileReadsBack) {
     }
   }
 }
+INSTANTIATE_TEST_SUITE_P(Seeds, ElevenKeyFit, ::testing::Values(1u, 2u, 3u));
 
 TEST(KneeFit, CliWritesReportAndPatientThatLoads) {
   // A short trial of a patient with other d2 and T_a; two keys (quick).
