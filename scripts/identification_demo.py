@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Issue 21's figures (docs/identification.md), rerunnable:
 
-    scripts/identification_demo.py [--build build/default] [--work /tmp/kneectl_fit]
+    scripts/identification_demo.py [--build build/default] [--work /tmp/kneectl_fit] [--seeds N]
 
 1. a synthetic identification trial: config/identification.yaml on a hidden
    "true" patient (5-60 % off the paper's on 11 keys), 0.3 deg noise (seed 1);
@@ -11,7 +11,8 @@
 4. mismatch: plant.shank.mass_kg +5 % and plant.muscle.c3 +60 % left out of --fit;
 5. what the fitted model buys: config/smooth_handover.yaml with the fatigue
    estimator, on the true patient, with the paper model and with the fitted
-   model as the controller's: hand-over error and fatigue-estimate error.
+   model as the controller's: hand-over error and fatigue-estimate error;
+6. with --seeds N: the 11-key fit on noise seeds 1..N (keys within 1 % and 3 sigma).
 Standard library only.
 """
 import argparse
@@ -86,6 +87,24 @@ def knee_fit(build, config, trial, keys, extra=()):
         return json.load(f), wall, r.stdout
 
 
+def block_lags(build, ident, trial, report, blocks=(1, 2, 5, 10, 20, 50)):
+    """The lag-1 autocorrelation of the fit's residual means over blocks of
+    1..50 rows: the fitted patient rerun by knee_sim on the trial's protocol,
+    against the trial's theta_deg (why knee_fit's whiteness check uses 0.1 s)."""
+    fitted = {p["key"]: p["value"] for p in report["parameters"]}
+    out, _ = knee_sim(build, ident, sets(fitted) + PAPER_STIMULATOR)
+    model = [float(r["theta_deg"]) for r in csv.DictReader(io.StringIO(out))]
+    with open(trial, newline="") as f:
+        data = [float(r["theta_deg"]) for r in csv.DictReader(f)]
+    r = [m - d for m, d in zip(model[1:], data[1:])]
+    rows = []
+    for b in blocks:
+        means = [sum(r[i * b:(i + 1) * b]) / b for i in range(len(r) // b)]
+        lag = sum(means[i] * means[i - 1] for i in range(1, len(means))) / sum(x * x for x in means)
+        rows.append((b, len(means), lag))
+    return rows
+
+
 def session_figures(text_csv, summary):
     rows = list(csv.DictReader(io.StringIO(text_csv)))
     err = [float(r["fatigue_estimate"]) - float(r["fatigue"]) for r in rows]
@@ -99,6 +118,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--build", default=os.path.join(SRC, "build", "default"))
     ap.add_argument("--work", default="/tmp/kneectl_fit")
+    ap.add_argument("--seeds", type=int, default=0,
+                    help="also fit the 11 keys on noise seeds 1..N and count the keys within 1 %% and 3 sigma")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     ident = os.path.join(SRC, "config", "identification.yaml")
@@ -137,10 +158,18 @@ def main():
     mrep, _, _ = knee_fit(a.build, ident, mis_trial, keys9)
     rec = next(p for p in mrep["parameters"] if p["key"] == "plant.muscle.recovery_tau_s")
     print(f"mismatch: residual RMS {mrep['residual_rms_deg']:.4f} deg, lag-1 autocorrelation "
-          f"{mrep['residual_lag1_autocorrelation']:.3f}; recovery_tau_s {rec['value']:.4g} "
+          f"{mrep['residual_lag1_autocorrelation']:.3f} per row, "
+          f"{mrep['residual_block_lag1_autocorrelation']:.3f} of the {mrep['residual_block_s']:g} s means; "
+          f"recovery_tau_s {rec['value']:.4g} "
           f"({100 * (rec['value'] / 65 - 1):+.1f} % off); warnings:")
     for w in mrep["warnings"]:
         print("  -", w)
+    print("lag-1 autocorrelation of the residual's block means (knee_sim rerun of each fitted patient):")
+    right = block_lags(a.build, ident, trial, rep)
+    wrong = block_lags(a.build, ident, mis_trial, mrep)
+    for (b, n, lag_right), (_, _, lag_wrong) in zip(right, wrong):
+        print(f"  {b:3d} rows ({b / 100:g} s), {n:5d} blocks: right model {lag_right:+.3f}, "
+              f"mismatch {lag_wrong:+.3f} (white: 0 +- {n ** -0.5:.3f})")
 
     # 5. the controller's model: paper's against fitted, on the true patient
     session = os.path.join(SRC, "config", "smooth_handover.yaml")
@@ -152,6 +181,23 @@ def main():
         ho, mu, rms = session_figures(out, err)
         print(f"{label}: max |error| at hand-overs {ho:.3f} deg, fatigue-estimate RMS error {mu:.4f}, "
               f"tracking RMS {rms:.3f} deg")
+
+    # 6. the same 11-key fit on other noise draws
+    all_pass = 0
+    for seed in range(1, a.seeds + 1):
+        seeded = os.path.join(a.work, f"trial_seed{seed}.csv")
+        noise(a.build, true_csv, seeded, seed)
+        srep, swall, _ = knee_fit(a.build, ident, seeded, KEYS)
+        errors = {p["key"]: (p["value"] - TRUTH[p["key"]]) / TRUTH[p["key"]] for p in srep["parameters"]}
+        n1 = sum(abs(e) <= 0.01 for e in errors.values())
+        n3 = sum(abs(p["value"] - TRUTH[p["key"]]) <= 3 * p["sigma"] for p in srep["parameters"])
+        all_pass += n1 == 11
+        misses = ", ".join(f"{k.split('.')[-1]} {100 * e:+.2f} %" for k, e in errors.items() if abs(e) > 0.01)
+        print(f"seed {seed}: {n1}/11 within 1 %, {n3}/11 within 3 sigma, {srep['evaluations']} evaluations, "
+              f"{srep['wall_time_s']:.2f} s; block lag-1 {srep['residual_block_lag1_autocorrelation']:+.3f}"
+              + (f"; over 1 %: {misses}" if misses else ""))
+    if a.seeds:
+        print(f"all 11 within 1 % on {all_pass} of {a.seeds} seeds")
 
 
 if __name__ == "__main__":
