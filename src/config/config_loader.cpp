@@ -246,6 +246,29 @@ class Loader : public LoaderCore {
     return f;
   }
 
+  // What the reference table and the open-loop table share: each data row
+  // (leading blanks dropped, blank lines and # comments skipped) ...
+  static bool next_table_row(LineCursor& lines, std::string_view& row) {
+    while (lines.next(row)) {
+      while (!row.empty() && (row.front() == ' ' || row.front() == '\t')) row.remove_prefix(1);
+      if (!row.empty() && row.front() != '#') return true;
+    }
+    return false;
+  }
+
+  // ... and its t_s as a whole tick at simulation.rate_hz, later than the
+  // previous row's; `bad` names the row's problem (and throws).
+  template <typename Bad>
+  static double row_tick(double t_s, double rate_hz, double last_ticks, std::string_view row, const Bad& bad) {
+    const double x = t_s * rate_hz;
+    const double n = std::round(x);
+    if (!(t_s >= 0) || n > kMaxTicks) bad("expected a time >= 0 s and at most 2^53 ticks, got " + in_quotes(row));
+    if (std::abs(x - n) > kWholeTickTolerance * std::max(1.0, n))
+      bad("expected a time that is a whole number of ticks at simulation.rate_hz, got " + in_quotes(row));
+    if (!(n > last_ticks)) bad("expected times increasing from row to row, got " + in_quotes(row));
+    return n;
+  }
+
   // controller.reference.table_file: `t_s,angle_deg` lines (a header line
   // of those names, blank lines and # comments allowed), relative to the file
   // that names it (to the working directory from --set). Read whenever the
@@ -260,10 +283,8 @@ class Loader : public LoaderCore {
     constexpr double kMaxSegmentTicks = 16777216.0;  // 2^24: a segment's tick count stays exact in float
     double last_ticks = -1.0;
     LineCursor lines(text);
-    for (std::string_view row; lines.next(row);) {
+    for (std::string_view row; next_table_row(lines, row);) {
       const std::size_t line = lines.line();
-      while (!row.empty() && (row.front() == ' ' || row.front() == '\t')) row.remove_prefix(1);
-      if (row.empty() || row.front() == '#') continue;
       const auto bad = [&](const std::string& problem) {
         fail_at(key, v, file + ":" + std::to_string(line) + ": " + problem);
       };
@@ -280,12 +301,7 @@ class Loader : public LoaderCore {
         bad("expected t_s,angle_deg (two finite numbers), got " + in_quotes(row));
       if (table->count == ReferenceTable<double>::kCapacity)
         bad("more than " + std::to_string(ReferenceTable<double>::kCapacity) + " points");
-      const double x = t * s.rate_hz;
-      const double n = std::round(x);
-      if (!(t >= 0) || n > kMaxTicks) bad("expected a time >= 0 s and at most 2^53 ticks, got " + in_quotes(row));
-      if (std::abs(x - n) > kWholeTickTolerance * std::max(1.0, n))
-        bad("expected a time that is a whole number of ticks at simulation.rate_hz, got " + in_quotes(row));
-      if (!(n > last_ticks)) bad("expected times increasing from row to row, got " + in_quotes(row));
+      const double n = row_tick(t, s.rate_hz, last_ticks, row, bad);
       if (last_ticks >= 0 && n - last_ticks > kMaxSegmentTicks)
         bad("expected at most 2^24 ticks between two points, got " + in_quotes(row));
       const double theta_min_deg = s.loop.controller.safety.theta_min_rad / kRadPerDeg;
@@ -346,10 +362,8 @@ class Loader : public LoaderCore {
     bool header = false;
     double last_ticks = -1.0;
     LineCursor lines(text);
-    for (std::string_view row; lines.next(row);) {
+    for (std::string_view row; next_table_row(lines, row);) {
       const std::size_t line = lines.line();
-      while (!row.empty() && (row.front() == ' ' || row.front() == '\t')) row.remove_prefix(1);
-      if (row.empty() || row.front() == '#') continue;
       const auto bad = [&](const std::string& problem) {
         fail_at(key, v, file + ":" + std::to_string(line) + ": " + problem);
       };
@@ -378,12 +392,7 @@ class Loader : public LoaderCore {
       if (n_fields != 3) bad("expected 3 columns t_s,current_mA,tau_motor_Nm, got " + in_quotes(row));
       if (table->count == OpenLoopTable<double>::kCapacity)
         bad("more than " + std::to_string(OpenLoopTable<double>::kCapacity) + " rows");
-      const double x = field[0] * s.rate_hz;
-      const double n = std::round(x);
-      if (!(field[0] >= 0) || n > kMaxTicks) bad("expected a time >= 0 s and at most 2^53 ticks, got " + in_quotes(row));
-      if (std::abs(x - n) > kWholeTickTolerance * std::max(1.0, n))
-        bad("expected a time that is a whole number of ticks at simulation.rate_hz, got " + in_quotes(row));
-      if (!(n > last_ticks)) bad("expected times increasing from row to row, got " + in_quotes(row));
+      const double n = row_tick(field[0], s.rate_hz, last_ticks, row, bad);
       if (!(field[1] >= 0 && field[1] <= caps.max_current_mA))
         bad("expected a current in [0, controller.safety.max_current_mA = " + shortest_text(caps.max_current_mA) +
             "] mA, got " + in_quotes(row));
