@@ -33,13 +33,13 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DKNEECTL_BUILD_BENCH=ON -DKNEECTL_BUILD_TESTS=OFF >"$results/configure.log" 2>&1 ||
   { cat "$results/configure.log" >&2; exit 1; }
 targets=(kneectl_bench_core kneectl_instr)
-for t in kneectl_bench_cvode kneectl_bench_csv kneectl_bench_sweep knee_sim; do
+for t in kneectl_bench_cvode kneectl_bench_csv kneectl_bench_sweep kneectl_bench_fit knee_sim; do
   if cmake --build "$build" --target help 2>/dev/null | grep -q "^$t:"; then targets+=("$t"); fi
 done
 cmake --build "$build" -j2 --target "${targets[@]}" >&2
 mkdir -p "$results"
 # Fresh results for every part that runs (a part skipped keeps its old ones).
-[ "${BENCH_SKIP_GBENCH:-0}" = 1 ] || rm -f "$results"/core.json "$results"/csv.json "$results"/sweep.json "$results"/cvode.json
+[ "${BENCH_SKIP_GBENCH:-0}" = 1 ] || rm -f "$results"/core.json "$results"/csv.json "$results"/sweep.json "$results"/cvode.json "$results"/fit.json
 [ "${BENCH_SKIP_CALLGRIND:-0}" = 1 ] || rm -f "$results"/cg.* "$results"/instr.txt
 [ "${BENCH_SKIP_E2E:-0}" = 1 ] || rm -f "$results"/e2e_*
 [ "${BENCH_SKIP_PEER:-0}" = 1 ] || rm -f "$results"/peer.*
@@ -61,6 +61,8 @@ if [ "${BENCH_SKIP_GBENCH:-0}" != 1 ]; then
   reps_saved=$reps
   reps=$(( reps < 5 ? reps : 5 ))
   gbench kneectl_bench_cvode cvode --benchmark_min_time=0
+  # knee_fit's 11-key fit takes seconds per run: the same few repetitions (docs/identification.md).
+  gbench kneectl_bench_fit fit --benchmark_min_time=0
   reps=$reps_saved
 fi
 
