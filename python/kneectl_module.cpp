@@ -193,8 +193,9 @@ py::tuple run_sweep(const std::string& config_path, const std::string& sweep_pat
 #if defined(KNEECTL_HAVE_FIT)
 // knee_fit in process (issue 21): the report as knee_fit's --report-json text.
 std::string run_fit(const std::string& config_path, const std::vector<std::string>& trials,
-                    const std::vector<std::string>& keys, const std::vector<std::string>& validate) {
-  kneectl::FitRequest request{config_path, trials, keys, validate};
+                    const std::vector<std::string>& keys, const std::vector<std::string>& validate,
+                    int max_iterations) {
+  kneectl::FitRequest request{config_path, trials, keys, validate, max_iterations};
   kneectl::FitReport report;
   {
     py::gil_scoped_release release;
@@ -247,7 +248,7 @@ PYBIND11_MODULE(_kneectl, m) {
         "Run a sweep as knee_sweep does; returns (csv_text, failed_count)");
 #if defined(KNEECTL_HAVE_FIT)
   m.def("run_fit", &run_fit, py::arg("config_path"), py::arg("trials"), py::arg("keys"),
-        py::arg("validate") = std::vector<std::string>{},
+        py::arg("validate") = std::vector<std::string>{}, py::arg("max_iterations") = 100,
         "Fit as knee_fit does; returns its --report-json text");
 #endif
 }

@@ -31,15 +31,17 @@ if hasattr(_kneectl, "FitError"):  # built with Ceres
     __all__.append("FitError")
 
 
-def fit(config, trials, fit, validate=()):
+def fit(config, trials, fit, validate=(), max_iterations=100):
     """Fits the config keys `fit` to the recorded `trials` (CSV paths) as
-    knee_fit does; returns its report (the --report-json document) as a dict."""
+    knee_fit does; returns its report (the --report-json document) as a dict.
+    max_iterations caps each stage's LM iterations (knee_fit --max-iterations);
+    a fit the cap stops has "converged": false (knee_fit's exit 4)."""
     if not hasattr(_kneectl, "run_fit"):
         raise RuntimeError("kneectl was built without Ceres (libceres-dev): no fit()")
     if isinstance(trials, (str, bytes)) or isinstance(fit, (str, bytes)):
         raise TypeError("trials and fit are lists (of paths, of config keys)")
     text = _kneectl.run_fit(str(config), [str(t) for t in trials], [str(k) for k in fit],
-                            [str(v) for v in validate])
+                            [str(v) for v in validate], int(max_iterations))
     return json.loads(text)
 
 _TEXT_COLUMNS = ("status", "reason")

@@ -174,6 +174,9 @@ class Fit(unittest.TestCase):
         self.assertEqual(py, cli)
         self.assertAlmostEqual(py["parameters"][0]["value"], 3.5, places=6)
         self.assertAlmostEqual(py["parameters"][1]["value"], 0.3, places=6)
+        capped = kneectl.fit(ident, trials=[trial], fit=keys, max_iterations=1)
+        self.assertFalse(capped["converged"])
+        self.assertTrue(any(w.startswith("no convergence: ") for w in capped["warnings"]))
 
     def test_bad_trial_raises(self):
         with self.assertRaises(kneectl.FitError):
