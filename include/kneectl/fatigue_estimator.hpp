@@ -67,6 +67,10 @@ struct FatigueEstimatorConfig {
   Scalar recovery_noise_per_sqrt_s = Scalar(0.006);
   Scalar strength_noise_per_sqrt_s = Scalar(1e-4);   // slow drift of the patient's strength
   Scalar initial_strength_std = Scalar(0.3);         // σ of s at the start (s = 1 ± 30 %)
+  // A torque disturbance on the joint (an unmodelled bias: an orthosis
+  // heavier than modelled, a cable, spasticity) as a random walk of this
+  // density; 0 leaves it out of the filter (issue 24, docs/model.md 11).
+  Scalar disturbance_noise_Nm_per_sqrt_s = Scalar(0);
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
     if (!detail::positive_finite(angle_noise_rad)) return {"angle_noise_rad", "a finite number > 0"};
@@ -77,6 +81,9 @@ struct FatigueEstimatorConfig {
     if (!non_negative(recovery_noise_per_sqrt_s)) return {"recovery_noise_per_sqrt_s", "a finite number >= 0"};
     if (!non_negative(strength_noise_per_sqrt_s)) return {"strength_noise_per_sqrt_s", "a finite number >= 0"};
     if (!non_negative(initial_strength_std)) return {"initial_strength_std", "a finite number >= 0"};
+    if (!non_negative(disturbance_noise_Nm_per_sqrt_s)) {
+      return {"disturbance_noise_Nm_per_sqrt_s", "a finite number >= 0"};
+    }
     return {};
   }
 };
