@@ -49,6 +49,8 @@ simulation:
 controller:
   transfer: hold               # spec §4 step 4 default: integrators untouched at a switch
   fatigue_source: estimator    # issue 15: the estimator corrects mu_hat from the measured angle
+  estimator:
+    disturbance_noise_Nm_per_sqrt_s: 0.14  # issue 24: a torque-disturbance state (docs/model.md section 12)
   model:                       # the controller's belief: the paper's patient (spec §3)
     muscle:
       c0: 95.95

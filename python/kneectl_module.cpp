@@ -145,6 +145,7 @@ class PyController {
     d["current_mA"] = c.current_mA;
     d["fatigue_estimate"] = c.fatigue_estimate;
     d["fatigue_std"] = c.fatigue_std;  // NaN with the observer
+    d["disturbance_estimate_Nm"] = c.disturbance_estimate_Nm;  // NaN without the disturbance state
     d["mode"] = static_cast<int>(c.mode);
     d["stage"] = c.stage;
     d["status"] = c.status;

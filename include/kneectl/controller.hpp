@@ -169,6 +169,9 @@ struct Command {
   // σ of μ̂ from the estimator (after this tick's θ); NaN with the observer,
   // which carries no uncertainty (its μ̂ is the model's, right or wrong).
   Scalar fatigue_std;
+  // The estimator's unmodelled joint torque d̂ (N·m, issue 24); NaN unless
+  // controller.estimator.disturbance_noise_Nm_per_sqrt_s > 0.
+  Scalar disturbance_estimate_Nm;
 };
 
 // Run state of the controller: a small copyable struct, so a caller can
@@ -450,6 +453,7 @@ class HybridController {
     const FatigueReading<Scalar> f = fatigue_.read(state_, theta_rad, state_.safety.faulted(), plant_fatigue);
     cmd.fatigue_estimate = f.fatigue;
     cmd.fatigue_std = f.fatigue_std;
+    cmd.disturbance_estimate_Nm = f.disturbance_Nm;
     supervisor.check_estimate(state_.safety, cmd.fatigue_estimate, state_.tick);
     return f.for_scheduler;
   }

@@ -6,6 +6,15 @@
 // commands actually applied and corrects with θ. docs/model.md section 11
 // gives the equations, the tuning of Q and R and what the angle can and
 // cannot tell about μ. Fixed-size Eigen, noexcept, no heap: real-time safe.
+//
+// With controller.estimator.disturbance_noise_Nm_per_sqrt_s > 0 (issue 24)
+// the filter carries a sixth state, an unmodelled joint torque d (N·m, a
+// random walk) on eq 1's balance. It is kept apart from z: its mean, its
+// variance and its covariance with z are separate members of the state, and
+// the 5×5 block of P is updated by the very same code as without it, plus
+// the terms d adds. So with the density 0 nothing of d is computed and the
+// filter is, bit for bit, the 5-state one. docs/model.md section 12 gives
+// the block equations and what is observable in which mode.
 #pragma once
 
 #include <Eigen/Core>
@@ -95,6 +104,12 @@ struct FatigueEstimatorState {
   Scalar z[estimator_index::size] = {Scalar(0), Scalar(0), Scalar(0), Scalar(0), Scalar(1)};
   Scalar p[estimator_index::size * estimator_index::size]{};
   bool started = false;  // θ and ω are set from the first finite sample
+  // The disturbance state (used only with a density > 0): d̂ (N·m), its
+  // variance, and its covariance with z (P's sixth column, above the
+  // diagonal).
+  Scalar disturbance_Nm = Scalar(0);
+  Scalar p_dd = Scalar(0);
+  Scalar p_zd[estimator_index::size]{};
 
   [[nodiscard]] constexpr Scalar fatigue() const noexcept { return Scalar(1) - z[estimator_index::fatigue_deficit]; }
   [[nodiscard]] constexpr Scalar activation() const noexcept { return z[estimator_index::activation]; }
@@ -107,12 +122,14 @@ struct FatigueEstimatorState {
   [[nodiscard]] Scalar strength_std() const noexcept {
     return std::sqrt(std::max(variance(estimator_index::strength), Scalar(0)));
   }
+  [[nodiscard]] constexpr Scalar disturbance() const noexcept { return disturbance_Nm; }
   // Every number of the estimate and the covariance is finite.
   [[nodiscard]] bool finite() const noexcept {
     bool ok = true;
     for (const Scalar v : z) ok = ok && std::isfinite(v);
     for (const Scalar v : p) ok = ok && std::isfinite(v);
-    return ok;
+    for (const Scalar v : p_zd) ok = ok && std::isfinite(v);
+    return ok && std::isfinite(disturbance_Nm) && std::isfinite(p_dd);
   }
 };
 
@@ -131,7 +148,9 @@ class FatigueEstimator {
         inv_inertia_per_kgm2_(Scalar(1) / model.shank.inertia_kgm2),
         dt_s_(dt_s),
         substeps_(substeps),
-        r_(config.angle_noise_rad * config.angle_noise_rad) {
+        r_(config.angle_noise_rad * config.angle_noise_rad),
+        disturbance_q_(config.disturbance_noise_Nm_per_sqrt_s * config.disturbance_noise_Nm_per_sqrt_s),
+        with_disturbance_(config.disturbance_noise_Nm_per_sqrt_s > Scalar(0)) {
     const Scalar torque_noise = config.torque_noise_Nm_sqrt_s * inv_inertia_per_kgm2_;
     q_[estimator_index::theta] = Scalar(0);
     q_[estimator_index::omega] = torque_noise * torque_noise;
@@ -141,6 +160,9 @@ class FatigueEstimator {
     q_[estimator_index::strength] = config.strength_noise_per_sqrt_s * config.strength_noise_per_sqrt_s;
     initial_strength_variance_ = config.initial_strength_std * config.initial_strength_std;
   }
+
+  // Whether the filter carries the disturbance state d.
+  [[nodiscard]] bool with_disturbance() const noexcept { return with_disturbance_; }
 
   // A fresh, resting muscle of the model's strength (α = 0, μ = 1 known, s
   // uncertain); θ and ω come with the first sample.
@@ -168,12 +190,15 @@ class FatigueEstimator {
       p.col(estimator_index::omega).setZero();
       p(estimator_index::theta, estimator_index::theta) = r_;
       p(estimator_index::omega, estimator_index::omega) = Scalar(kInitialOmegaStd_rad_s * kInitialOmegaStd_rad_s);
+      s.p_zd[estimator_index::theta] = Scalar(0);
+      s.p_zd[estimator_index::omega] = Scalar(0);
       return;
     }
     // H = [1 0 0 0 0]: S = P00 + R, K = P e0 / S.
     const Scalar innovation = theta_rad - z[estimator_index::theta];
     const Scalar inv_s = Scalar(1) / (p(0, 0) + r_);
     const Vector k = p.col(0) * inv_s;
+    if (with_disturbance_) correct_disturbance(s, k, inv_s, innovation);
     z += k * innovation;
     // Joseph: P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ. With M = (I − K H) P =
     // P − K P.row(0): P ← M − (M e0) Kᵀ + R K Kᵀ.
@@ -198,10 +223,15 @@ class FatigueEstimator {
     f.diagonal().array() += Scalar(1);
     const Vector start = z;
     const Scalar fatigue_q = fatigue_q_per_activation_ * z[estimator_index::activation];
-    z = rk4_integrate(start, span_s, substeps_ * ticks,
-                      [this, motor_torque_Nm, u_fes](const Vector& x) noexcept { return rhs(x, motor_torque_Nm, u_fes); });
+    // d is a random walk: its mean is held over the span, so it is one more
+    // torque on the joint, like the motor's.
+    const Scalar joint_torque_Nm = with_disturbance_ ? motor_torque_Nm + s.disturbance_Nm : motor_torque_Nm;
+    z = rk4_integrate(start, span_s, substeps_ * ticks, [this, joint_torque_Nm, u_fes](const Vector& x) noexcept {
+      return rhs(x, joint_torque_Nm, u_fes);
+    });
     const Matrix fp = f * p;
     p = fp * f.transpose();
+    if (with_disturbance_) p += predict_disturbance(s, a, f, span_s);
     for (Eigen::Index i = 0; i < estimator_index::size; ++i) p(i, i) += q_[i] * span_s;
     p(estimator_index::fatigue_deficit, estimator_index::fatigue_deficit) += fatigue_q * span_s;
     symmetrise(p);
@@ -254,6 +284,7 @@ class FatigueEstimator {
     for (const Eigen::Index i : {estimator_index::activation, estimator_index::fatigue_deficit}) {
       matrix(s).row(i).setZero();
       matrix(s).col(i).setZero();
+      s.p_zd[i] = Scalar(0);
     }
   }
 
@@ -263,6 +294,54 @@ class FatigueEstimator {
   }
 
  private:
+  // The disturbance's share of the correction, before z and the 5×5 block
+  // of P take theirs (it reads the prior P). With H = e0 of the six states,
+  // K's sixth entry is k_d = P_d0 / S, and the Joseph form's blocks are, for
+  // the cross column c = P_zd and its prior c0 = P_d0 = c[0]:
+  //   M_zd = c − k c0,  M_dz = cᵀ − k_d P.row(0),  M_dd = p_dd − k_d c0;
+  //   c ← M_zd − M.col(0) k_d + R k k_d  (and its mirror, averaged);
+  //   p_dd ← M_dd − M_d0 k_d + R k_d².
+  void correct_disturbance(FatigueEstimatorState<Scalar>& s, const Vector& k, Scalar inv_s,
+                           Scalar innovation) const noexcept {
+    const Eigen::Map<const Matrix> p(s.p);
+    const Scalar c0 = s.p_zd[0];
+    const Scalar k_d = c0 * inv_s;
+    s.disturbance_Nm += k_d * innovation;
+    const Scalar m_d0 = c0 - k_d * p(0, 0);
+    Scalar c_new[estimator_index::size];
+    for (Eigen::Index i = 0; i < estimator_index::size; ++i) {
+      const Scalar m_i0 = p(i, 0) - k[i] * p(0, 0);                   // M(i, 0)
+      const Scalar upper = (s.p_zd[i] - k[i] * c0) - m_i0 * k_d + r_ * k[i] * k_d;  // P(i, d)
+      const Scalar lower = (s.p_zd[i] - k_d * p(0, i)) - m_d0 * k[i] + r_ * k_d * k[i];  // P(d, i)
+      c_new[i] = Scalar(0.5) * (upper + lower);
+    }
+    s.p_dd = (s.p_dd - k_d * c0) - m_d0 * k_d + r_ * k_d * k_d;
+    for (Eigen::Index i = 0; i < estimator_index::size; ++i) s.p_zd[i] = c_new[i];
+  }
+
+  // The disturbance's share of the time update, before P's 5×5 block takes
+  // F P Fᵀ (it reads the prior P). The augmented Jacobian is [A b; 0 0] with
+  // b = e1/J (d enters ω̇ as the motor torque does), so its second-order
+  // exp over Δt is [F g; 0 1] with g = (I + A Δt/2) b Δt, and
+  //   P ← F P Fᵀ + F c gᵀ + g cᵀ Fᵀ + p_dd g gᵀ  (the 5×5 block: this
+  //        returns the three added terms, the caller does F P Fᵀ),
+  //   c ← F c + p_dd g,   p_dd ← p_dd + q_d Δt.
+  // `a` is A Δt, `f` is F; reads the prior c and p_dd only.
+  [[nodiscard]] Matrix predict_disturbance(FatigueEstimatorState<Scalar>& s, const Matrix& a, const Matrix& f,
+                                           Scalar span_s) const noexcept {
+    Eigen::Map<Vector> c(s.p_zd);
+    const Scalar b_dt = inv_inertia_per_kgm2_ * span_s;
+    // g = (I + A Δt/2) e1 b Δt: A's column 1 is the only one that matters.
+    Vector g = a.col(estimator_index::omega) * (Scalar(0.5) * b_dt);
+    g[estimator_index::omega] += b_dt;
+    const Vector fc = f * c;
+    const Vector pg = s.p_dd * g;
+    const Matrix added = fc * g.transpose() + g * fc.transpose() + pg * g.transpose();
+    c = fc + pg;
+    s.p_dd += disturbance_q_ * span_s;
+    return added;
+  }
+
   [[nodiscard]] KneeTerms<Scalar> terms(const Vector& z) const noexcept {
     return knee_terms(m_, z[estimator_index::theta], z[estimator_index::omega]);
   }
@@ -303,6 +382,8 @@ class FatigueEstimator {
   Scalar q_[estimator_index::size]{};
   Scalar initial_strength_variance_{};
   Scalar fatigue_q_per_activation_{};
+  Scalar disturbance_q_;
+  bool with_disturbance_;
 };
 
 // What HybridController holds with KNEECTL_FATIGUE_ESTIMATOR=0: no state,
@@ -314,12 +395,14 @@ struct NoFatigueEstimatorState {
   [[nodiscard]] constexpr Scalar strength() const noexcept { return Scalar(1); }
   [[nodiscard]] constexpr Scalar fatigue_std() const noexcept { return Scalar(0); }
   [[nodiscard]] constexpr Scalar strength_std() const noexcept { return Scalar(0); }
+  [[nodiscard]] constexpr Scalar disturbance() const noexcept { return Scalar(0); }
   [[nodiscard]] constexpr bool finite() const noexcept { return true; }
 };
 template <typename Scalar>
 struct NoFatigueEstimator {
   constexpr NoFatigueEstimator(const PlantParams<Scalar>&, const FatigueEstimatorConfig<Scalar>&, Scalar,
                                std::uint32_t) noexcept {}
+  [[nodiscard]] constexpr bool with_disturbance() const noexcept { return false; }
   constexpr void reset(NoFatigueEstimatorState<Scalar>&) const noexcept {}
   constexpr void correct(NoFatigueEstimatorState<Scalar>&, Scalar) const noexcept {}
   constexpr void predict(NoFatigueEstimatorState<Scalar>&, Scalar, Scalar, std::uint32_t = 1) const noexcept {}

@@ -32,6 +32,7 @@ struct FatigueReading {
   Scalar fatigue;
   Scalar fatigue_std;
   Scalar for_scheduler;
+  Scalar disturbance_Nm;  // the estimator's d̂ (issue 24); NaN without the disturbance state
 };
 
 // The controller's fatigue model behind one interface. Its run state lives
@@ -78,12 +79,13 @@ class FatigueTracker {
   [[nodiscard]] FatigueReading<Scalar> read(State& s, Scalar theta_rad, bool faulted,
                                             const Scalar* plant_fatigue) const noexcept {
     constexpr Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
-    FatigueReading<Scalar> r{s.observer.fatigue(), nan, nan};
+    FatigueReading<Scalar> r{s.observer.fatigue(), nan, nan, nan};
     if (estimated()) {
       if (!faulted) estimator_.correct(s.estimator, theta_rad);
       const bool finite = s.estimator.finite();
       r.fatigue = finite ? s.estimator.fatigue() : nan;
       r.fatigue_std = finite ? s.estimator.fatigue_std() : nan;
+      if (estimator_.with_disturbance()) r.disturbance_Nm = finite ? s.estimator.disturbance() : nan;
     }
     r.for_scheduler = plant_fatigue != nullptr ? *plant_fatigue : r.fatigue;
     return r;

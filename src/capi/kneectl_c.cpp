@@ -38,8 +38,9 @@ static_assert(alignof(Controller) <= alignof(decltype(kneectl_controller::storag
               "kneectl_controller storage under-aligned for HybridController<float>");
 static_assert(std::is_trivially_destructible_v<Controller>, "storage is reused without a destructor call");
 // The run state a controller carries between ticks (what must survive in RAM):
-// 128 B before the fatigue estimator, whose estimate and covariance add 124 B.
-static_assert(sizeof(kneectl::ControllerState<float>) <= 256, "controller run state grew");
+// 128 B before the fatigue estimator, whose estimate and covariance add 124 B;
+// its disturbance state (issue 24: d, its variance, its covariance with z) 28 B.
+static_assert(sizeof(kneectl::ControllerState<float>) <= 288, "controller run state grew");
 
 // ---- layout (ABI) -------------------------------------------------------------
 // Every struct's size and every field's offset, identical on the targets

@@ -46,6 +46,7 @@ namespace kneectl {
   X(status, std::uint32_t, c.status) /* Command::status bits (docs/safety.md) */    \
   X(fault, int, static_cast<int>(c.fault)) /* 0, or the latched FaultCause code */  \
   X(fatigue_std, double, c.fatigue_std) /* σ of fatigue_estimate; NaN with the observer */ \
+  X(disturbance_estimate_Nm, double, c.disturbance_estimate_Nm) /* d̂; NaN without the disturbance state */ \
   /* a new column is one line above this one */
 
 #define KNEECTL_CSV_HEADER_CELL(name, type, value) "," #name

@@ -499,7 +499,8 @@ Csv parse_csv(const std::string& text) {
 
 const std::string kHeader =
     "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
-    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std";
+    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std,"
+    "disturbance_estimate_Nm";
 
 std::size_t column(const Csv& csv, const std::string& name) {
   const auto it = std::find(csv.header.begin(), csv.header.end(), name);
@@ -525,7 +526,7 @@ TEST(KneeSimCsv, HeaderIsExactAndEveryTickHasOneRow) {
   EXPECT_EQ(r.out.substr(0, r.out.find('\n')), kHeader);
   const Csv csv = parse_csv(r.out);
   ASSERT_EQ(csv.rows.size(), 10001u);  // ticks 0 … 10000 (spec §6, §8)
-  for (const auto& row : csv.rows) ASSERT_EQ(row.size(), 19u);  // spec §7: 16 model columns, status, fault, fatigue_std
+  for (const auto& row : csv.rows) ASSERT_EQ(row.size(), 20u);  // spec §7: 16 model columns, status, fault, fatigue_std, disturbance_estimate_Nm
 }
 
 TEST(KneeSimCsv, TimeIsTickOverRateExactly) {

@@ -199,7 +199,8 @@ TEST(CsvWriter, RowsRoundTripAndErrorIsRefMinusTheta) {
   ASSERT_EQ(text.substr(0, header.size() + 1), header + "\n");
   const std::string first = text.substr(header.size() + 1, text.find('\n', header.size() + 1) - header.size() - 1);
   EXPECT_EQ(first.substr(0, 5), "0.07,");
-  EXPECT_EQ(first.substr(first.size() - 11), ",2,3,24,1,0");  // mode, stage, status bits 3|4, fault 1, fatigue_std 0
+  // mode, stage, status bits 3|4, fault 1, fatigue_std 0, disturbance_estimate_Nm 0
+  EXPECT_EQ(first.substr(first.size() - 13), ",2,3,24,1,0,0");
   EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 3);
   // Every field reads back to the exact double written.
   double ref_back = 0.0;
@@ -217,7 +218,8 @@ namespace {
 TEST(CsvColumns, HeaderIsTheSpecLineWithOneNamePerColumn) {
   EXPECT_EQ(kneectl::kCsvHeader,
             "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
-            "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std");
+            "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std,"
+            "disturbance_estimate_Nm");
   EXPECT_EQ(static_cast<std::size_t>(std::count(kneectl::kCsvHeader.begin(), kneectl::kCsvHeader.end(), ',')) + 1,
             kneectl::kCsvColumnCount);
 }

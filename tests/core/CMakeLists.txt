@@ -2,6 +2,7 @@ kneectl_add_gtest(core_tests
   closed_loop_test.cpp
   handover_test.cpp
   estimator_test.cpp
+  estimator_correction_test.cpp
   observer_test.cpp
   open_loop_test.cpp
   pid_antiwindup_test.cpp

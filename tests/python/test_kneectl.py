@@ -115,6 +115,7 @@ class ControllerTicks(unittest.TestCase):
             cmd = c.tick(float(theta))
             self.assertEqual(cmd["fatigue_estimate"], r["fatigue_estimate"][k], k)
             self.assertEqual(cmd["fatigue_std"], r["fatigue_std"][k], k)
+            self.assertEqual(cmd["disturbance_estimate_Nm"], r["disturbance_estimate_Nm"][k], k)
             self.assertEqual(cmd["u_fes"], r["u_fes"][k], k)
         self.assertTrue(np.all(np.isfinite(r["fatigue_std"])))
 

@@ -61,6 +61,10 @@ target_compile_definitions(kneectl_smooth_handover_test PRIVATE KNEECTL_SOURCE_D
 kneectl_add_gtest(kneectl_fatigue_estimator_test fatigue_estimator_test.cpp)
 target_link_libraries(kneectl_fatigue_estimator_test PRIVATE kneectl::sim)
 target_compile_definitions(kneectl_fatigue_estimator_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# ... and under an unmodelled torque, with the disturbance state (issue 24).
+kneectl_add_gtest(kneectl_disturbance_estimator_test disturbance_estimator_test.cpp)
+target_link_libraries(kneectl_disturbance_estimator_test PRIVATE kneectl::sim)
+target_compile_definitions(kneectl_disturbance_estimator_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # The 60-minute session (issue 13): float and double controllers choose the same modes.
 kneectl_add_gtest(kneectl_session_test session_test.cpp)

@@ -27,6 +27,8 @@ namespace {
 // - t_s, mode, stage, status, fault: integers in disguise, exact.
 // - fatigue_std 1e-9 like μ̂; the paper run's observer writes "nan" there (it
 //   has no uncertainty estimate), and the same text on both sides matches.
+// - disturbance_estimate_Nm 1e-9 N·m (issue 24); "nan" without the
+//   disturbance state, as in the paper run.
 struct ColumnTolerance {
   const char* name;
   double abs_tol;
@@ -37,9 +39,13 @@ constexpr ColumnTolerance kTolerances[] = {
     {"u_fes", 1e-9},       {"current_mA", 1e-7},   {"tau_motor_Nm", 1e-6},     {"tau_fes_Nm", 1e-6},
     {"tau_passive_Nm", 1e-6}, {"tau_gravity_Nm", 1e-6}, {"mode", 0.0},          {"stage", 0.0},
     {"status", 0.0},       {"fault", 0.0},            {"fatigue_std", 1e-9},
+    {"disturbance_estimate_Nm", 1e-9},
 };
 
 std::string answer_path() { return KNEECTL_SOURCE_DIR "/tests/data/paper_answer.csv"; }
+// Issue 24: the tired patient's run (the estimator with its disturbance
+// state), so that a wrong filter moves a switch tick, μ̂ or σ_μ here.
+std::string tired_answer_path() { return KNEECTL_SOURCE_DIR "/tests/data/tired_patient_answer.csv"; }
 
 struct Comparison {
   bool ok = true;
@@ -95,6 +101,26 @@ TEST(PaperAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
   ASSERT_EQ(fresh.header, answer.header) << "CSV header differs from " << answer_path();
   ASSERT_EQ(fresh.rows(), answer.rows()) << "row count differs from " << answer_path();
   ASSERT_EQ(std::size(kTolerances), answer.header.size()) << "a column has no stated tolerance";
+
+  const Comparison cmp = compare_to_answer(fresh, answer);
+  std::printf("%s", cmp.report.c_str());
+  EXPECT_TRUE(cmp.ok) << cmp.first_offence << "\n"
+                      << cmp.report
+                      << "If the change is intended, run scripts/regenerate_answers.sh and review the diff.";
+}
+
+TEST(TiredPatientAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
+  const SimRun sim = run_knee_sim_config("tired_patient.yaml");
+  ASSERT_EQ(sim.exit_code, 0) << sim.command << "\nstderr:\n" << sim.stderr_text;
+  const Table fresh = parse_csv(sim.stdout_text, "knee_sim stdout");
+  const Table answer = read_csv_file(tired_answer_path());
+
+  ASSERT_EQ(fresh.header, answer.header) << "CSV header differs from " << tired_answer_path();
+  ASSERT_EQ(fresh.rows(), answer.rows()) << "row count differs from " << tired_answer_path();
+  ASSERT_EQ(std::size(kTolerances), answer.header.size()) << "a column has no stated tolerance";
+  // The estimator's columns are numbers here, not the observer's "nan".
+  for (const char* name : {"fatigue_std", "disturbance_estimate_Nm"})
+    for (const double v : answer.col(name)) ASSERT_TRUE(std::isfinite(v)) << name;
 
   const Comparison cmp = compare_to_answer(fresh, answer);
   std::printf("%s", cmp.report.c_str());

@@ -21,7 +21,8 @@ namespace {
 
 constexpr const char* kSpecHeader =
     "t_s,ref_deg,theta_deg,error_deg,omega_deg_s,activation,fatigue,fatigue_estimate,u_fes,current_mA,"
-    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std";
+    "tau_motor_Nm,tau_fes_Nm,tau_passive_Nm,tau_gravity_Nm,mode,stage,status,fault,fatigue_std,"
+    "disturbance_estimate_Nm";
 constexpr std::size_t kPaperRows = 10001;  // ticks 0 … 10000 (spec §6, §8)
 
 struct CachedRun {
@@ -65,8 +66,9 @@ TEST_P(ScenarioRun, ExitsZeroWithSpecHeaderAndAllRows) {
   EXPECT_EQ(r.table.rows(), kPaperRows);
   for (std::size_t c = 0; c < r.table.header.size(); ++c)
     for (std::size_t row = 0; row < r.table.rows(); ++row) {
-      // The observer has no uncertainty estimate: its fatigue_std is "nan" on every row (issue 15).
-      if (r.table.header[c] == "fatigue_std") {
+      // The observer has no uncertainty estimate: its fatigue_std is "nan" on every row (issue 15),
+      // and no disturbance state: disturbance_estimate_Nm is "nan" too (issue 24).
+      if (r.table.header[c] == "fatigue_std" || r.table.header[c] == "disturbance_estimate_Nm") {
         ASSERT_EQ(r.table.text[c][row], "nan") << "row " << row;
         continue;
       }

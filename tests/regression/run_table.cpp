@@ -112,13 +112,12 @@ Table parse_csv(const std::string& csv_text, const std::string& what) {
 
 Table read_csv_file(const std::string& path) { return parse_csv(read_file(path), path); }
 
-SimRun run_knee_sim(const std::string& scenario, const std::string& extra_args) {
+namespace {
+SimRun run_command(const std::string& command, const std::string& tag) {
   SimRun run;
   const std::string err_path =
-      std::filesystem::temp_directory_path().string() + "/kneectl_regression_" + scenario + "_" + std::to_string(::getpid()) + ".err";
-  run.command = shell_quote(KNEECTL_KNEE_SIM) + " --config " + shell_quote(KNEECTL_SOURCE_DIR "/config/paper.yaml");
-  if (scenario != "paper") run.command += " --set controller.scheduler.type=" + scenario;
-  if (!extra_args.empty()) run.command += " " + extra_args;
+      std::filesystem::temp_directory_path().string() + "/kneectl_regression_" + tag + "_" + std::to_string(::getpid()) + ".err";
+  run.command = command;
   const std::string full = run.command + " 2>" + shell_quote(err_path);
   std::FILE* pipe = ::popen(full.c_str(), "r");
   if (pipe == nullptr) throw std::runtime_error("popen failed for: " + run.command);
@@ -133,6 +132,20 @@ SimRun run_knee_sim(const std::string& scenario, const std::string& extra_args) 
   }
   std::remove(err_path.c_str());
   return run;
+}
+}  // namespace
+
+SimRun run_knee_sim(const std::string& scenario, const std::string& extra_args) {
+  std::string command = shell_quote(KNEECTL_KNEE_SIM) + " --config " + shell_quote(KNEECTL_SOURCE_DIR "/config/paper.yaml");
+  if (scenario != "paper") command += " --set controller.scheduler.type=" + scenario;
+  if (!extra_args.empty()) command += " " + extra_args;
+  return run_command(command, scenario);
+}
+
+SimRun run_knee_sim_config(const std::string& config_file) {
+  return run_command(shell_quote(KNEECTL_KNEE_SIM) + " --config " +
+                         shell_quote(std::string(KNEECTL_SOURCE_DIR "/config/") + config_file),
+                     "config");
 }
 
 bool Band::reported_only() const { return low == -kInf && high == kInf; }

@@ -46,6 +46,8 @@ struct SimRun {
 // --set controller.scheduler.type=<scenario> unless scenario is "paper",
 // then `extra_args` (appended as given; the caller quotes them).
 [[nodiscard]] SimRun run_knee_sim(const std::string& scenario, const std::string& extra_args = "");
+// Runs KNEECTL_KNEE_SIM --config KNEECTL_SOURCE_DIR/config/<config_file> as it is.
+[[nodiscard]] SimRun run_knee_sim_config(const std::string& config_file);
 
 // One line of tests/data/paper_bands.psv.
 struct Band {
