@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(kneectl VERSION 0.2.0
+project(kneectl VERSION 0.3.0
   DESCRIPTION "Real-time hybrid FES + motor knee controller with a PDT scheduler"
   LANGUAGES CXX)
 

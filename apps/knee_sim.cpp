@@ -59,13 +59,14 @@ std::string describe_scenario(const kneectl::Scenario& s) {
 // --export-params: the blob of the scenario's controller, written atomically.
 int export_params(const kneectl::Scenario& scenario, const std::string& config_path, const std::string& path) {
   kneectl_params params;
-  if (const std::optional<std::string> why = kneectl::to_c_params(scenario, params)) {
+  kneectl_options options;
+  if (const std::optional<std::string> why = kneectl::to_c_params(scenario, params, options)) {
     error_line(config_path + ": --export-params: " + *why);
     return kExitConfig;
   }
   unsigned char blob[KNEECTL_PARAMS_BLOB_SIZE];
   std::size_t written = 0;
-  const kneectl_blob_error e = kneectl_params_blob_write(&params, blob, sizeof blob, &written);
+  const kneectl_blob_error e = kneectl_params_blob_write(&params, &options, blob, sizeof blob, &written);
   if (e != KNEECTL_BLOB_OK) {
     error_line(config_path + ": --export-params: " + kneectl_blob_error_name(e));
     return kExitConfig;

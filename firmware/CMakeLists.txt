@@ -60,6 +60,12 @@ target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${
 # default, which no cap up to 130 mA can make break a limit (static_assert in
 # src/capi/kneectl_c.cpp). The take-over on a stimulator fault is in.
 target_compile_definitions(fw_core INTERFACE KNEECTL_STIMULATION_LIMITS=0)
+# The C paths of kneectl_options' fields ("options.model.mass_kg") are left
+# out (kneectl_fields.hpp): about 3 KB of strings no firmware shows anyone.
+# An option's validation error names its bare member instead. Issue 24 made
+# the firmware start through kneectl_init_with_options() (the parameter block
+# carries the options), which this pays for.
+target_compile_definitions(fw_core INTERFACE KNEECTL_C_OPTION_PATHS=0)
 # The controller storage this configuration needs (the host's is 4 KiB):
 # HybridController<float> without the estimator fits in 768 B (the budget
 # tests/firmware checks); src/capi/kneectl_c.cpp static_asserts it. With the
@@ -149,6 +155,11 @@ kneectl_fw_executable(fw_rt_fault ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_fault PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_FAULT_AT_TICK=500)
 kneectl_fw_executable(fw_rt_stall ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_stall PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_STALL_AT_TICK=500)
+# fw_rt_bench: fw_rt with the bench's patient from a record after the block
+# (kneectl_fw/bench_patient.hpp; issue 24's tired_patient reproduction), and
+# the samples the host float run is compared with.
+kneectl_fw_executable(fw_rt_bench ${KNEECTL_FW_RT_SOURCES})
+target_compile_definitions(fw_rt_bench PRIVATE KNEECTL_FW_BENCH_PATIENT)
 kneectl_fw_executable(fw_rt_product PRODUCT ${KNEECTL_FW_RT_SOURCES})
 # The product image with a tick that hangs at tick 50: watchdog NMI, outputs
 # off, reset on the second expiry, then it stays safe (the fault latch).

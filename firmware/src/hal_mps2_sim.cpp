@@ -20,6 +20,9 @@
 
 #include "kneectl/closed_loop.hpp"
 #include "kneectl_fw/hal.h"
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+#include "kneectl_fw/bench_patient.hpp"
+#endif
 #include "mps2_an386.hpp"
 
 #if defined(KNEECTL_FW_SEMIHOSTING)
@@ -47,7 +50,14 @@ LastLive g_before_safe{};
 
 // The simulated knee.
 const kneectl::ClosedLoopConfig<float> g_bench{};
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+kneectl::KneePlant<float> g_plant(g_bench.plant);  // or the bench record's (configure())
+std::uint32_t g_substeps = g_bench.substeps;
+std::uint32_t g_run_ticks = static_cast<std::uint32_t>(g_bench.duration_ticks + 1u);
+#else
 const kneectl::KneePlant<float> g_plant(g_bench.plant);
+const std::uint32_t g_substeps = g_bench.substeps;
+#endif
 kneectl::PlantState<float> g_state[2] = {g_bench.initial_state, g_bench.initial_state};
 volatile std::uint32_t g_sequence = 0;  // published sample: g_state[g_sequence & 1]
 std::uint32_t g_steps_due = 0;  // sensor reads not yet followed by a plant step (atomic: ldrex/strex)
@@ -77,6 +87,22 @@ void configure(float rate_hz) noexcept {
   g_dt_s = 1.0f / rate_hz;  // as ClosedLoop::run: Scalar(1) / rate_hz
   g_configured = true;
 }
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+bool use_bench_patient(const unsigned char* sector) noexcept {
+  kneectl_fw::BenchPatient b;
+  __builtin_memcpy(&b, sector + kneectl_fw::bench_patient_offset, sizeof b);
+  if (b.magic != kneectl_fw::bench_patient_magic) return false;
+  g_plant = kneectl::KneePlant<float>(kneectl_fw::bench_plant(b));
+  g_substeps = b.params.observer.substeps;
+  g_run_ticks = b.duration_ticks + 1u;
+  const kneectl::PlantState<float> x0 =
+      kneectl::make_plant_state(b.initial_state[0], b.initial_state[1], b.initial_state[2], b.initial_state[3]);
+  g_state[0] = x0;
+  g_state[1] = x0;
+  return true;
+}
+std::uint32_t run_ticks() noexcept { return g_run_ticks; }
+#endif
 void set_recorder(Recorder recorder) noexcept { g_recorder = recorder; }
 Actuators actuators() noexcept {
   return {g_act.enabled, g_act.enabled ? g_act.torque_Nm : 0.0f, g_act.enabled ? g_act.current_mA : 0.0f,
@@ -183,7 +209,7 @@ void PendSV_Handler(void) {
     if (g_recorder != nullptr) g_recorder(seq, x);
     const kneectl::PlantInput<float> u{g_act.enabled ? g_act.torque_Nm : 0.0f, g_act.enabled ? g_act.level : 0.0f};
     kneectl::PlantState<float> next = x;
-    const kneectl::Rk4Stepper<float> stepper{g_bench.substeps};
+    const kneectl::Rk4Stepper<float> stepper{g_substeps};
     stepper.advance(g_plant, next, u, g_dt_s);
     g_state[(seq + 1u) & 1u] = next;
     g_sequence = seq + 1u;

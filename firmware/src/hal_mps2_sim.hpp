@@ -20,6 +20,14 @@ struct Actuators {
 // plant, initial state and RK4 substeps: the paper scenario).
 void configure(float rate_hz) noexcept;
 
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+// The patient of a bench record (kneectl_fw/bench_patient.hpp) in the
+// parameter sector, instead of the paper's: its plant, initial state, RK4
+// substeps and run length. False (the paper's kept) when there is none.
+bool use_bench_patient(const unsigned char* sector) noexcept;
+[[nodiscard]] std::uint32_t run_ticks() noexcept;  // ticks the bench runs
+#endif
+
 using Recorder = void (*)(std::uint32_t sequence, const kneectl::PlantState<float>& x);
 void set_recorder(Recorder recorder) noexcept;
 

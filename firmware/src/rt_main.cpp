@@ -2,9 +2,10 @@
 // SysTick tick (rt_tick.cpp) runs the controller behind the HAL (hal.h); on
 // this board the HAL's hardware is the simulated knee (hal_mps2_sim.cpp).
 //
-// Parameters: the patient parameter block (params_blob.h) from the reserved
-// flash sector at __params_start (mps2_an386.ld; QEMU's generic loader puts
-// the file there), or, with KNEECTL_FW_DEFAULT_PARAMS, kneectl_default_params().
+// Parameters: the patient parameter block (params_blob.h: kneectl_params and
+// kneectl_options) from the reserved flash sector at __params_start
+// (mps2_an386.ld; QEMU's generic loader puts the file there), or, with
+// KNEECTL_FW_DEFAULT_PARAMS, kneectl_default_params() and kneectl_default_options().
 // A block the reader refuses, or params kneectl_init() refuses, leave the
 // outputs disabled: no tick runs, the fault is reported (source
 // KNEECTL_FW_FAULT_PARAMS, code 100 + kneectl_blob_error or 200 + the
@@ -16,6 +17,7 @@
 // paper_figures.hpp, the trace digest and the deadline accounting; exit status
 // 0 when every tick ran once on its own plant sample, 3 otherwise, 5 when the
 // parameters were refused. Product builds tick forever.
+#include <bit>
 #include <cstdint>
 
 #include "hal_mps2_sim.hpp"
@@ -55,9 +57,28 @@ std::uint32_t g_record_mismatches = 0;  // plant sample ≠ tick: a tick read a 
 
 // Called by the simulated plant before each step, with x_k; the tick that
 // read x_k has completed, so last_command() is tick k's.
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+// The bench images' samples for the host float comparison
+// (params_blob_test --compare-run): every 10th tick and every mode change.
+struct BenchSample {
+  std::uint32_t tick, mode;
+  float theta_rad, fatigue_estimate;
+};
+constexpr std::uint32_t bench_max_samples = 4096;
+BenchSample g_bench_samples[bench_max_samples];
+std::uint32_t g_bench_count = 0;
+std::uint32_t g_bench_last_mode = 0;
+#endif
+
 void record(std::uint32_t sequence, const kneectl::PlantState<float>& x) noexcept {
   const kneectl_command& c = kneectl_fw::rt::last_command();
   if (c.tick != sequence) ++g_record_mismatches;
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+  if ((c.tick % 10u == 0u || c.mode != g_bench_last_mode) && g_bench_count < bench_max_samples)
+    g_bench_samples[g_bench_count++] = {static_cast<std::uint32_t>(c.tick), c.mode,
+                                        x[kneectl::state_index::theta], c.fatigue_estimate};
+  g_bench_last_mode = c.mode;
+#endif
   kneectl::TickRecord<float> r{};
   r.tick = c.tick;
   r.state = x;
@@ -128,15 +149,26 @@ extern "C" int kneectl_fw_main() {
   if (kneectl_fw_fault_latch[0] == 0x544C5546u)  // "FULT", as startup.cpp writes it
     return refuse(300u + kneectl_fw_fault_latch[1], "not started: ", "a fault before the last reset");
   kneectl_params params;
+  kneectl_options options;
 #if defined(KNEECTL_FW_DEFAULT_PARAMS)
   kneectl_default_params(&params);
+  kneectl_default_options(&options);
+#if defined(KNEECTL_FW_ESTIMATOR_TICK)
+  // Measurement image only (fw_rt_cost_estimator): μ̂ from the estimator, to
+  // count its tick on the target (issue 15).
+  options.fatigue_source = KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
+#endif
 #else
   const auto sector = static_cast<std::size_t>(__params_end - __params_start);
-  const kneectl_blob_error be = kneectl_params_blob_read(__params_start, sector, &params);
+  const kneectl_blob_error be = kneectl_params_blob_read(__params_start, sector, &params, &options);
   if (be != KNEECTL_BLOB_OK) return refuse(100u + static_cast<std::uint32_t>(be), "params refused: ", kneectl_blob_error_name(be));
 #endif
 
   [[maybe_unused]] const kneectl::ClosedLoopConfig<float> bench{};
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+  const bool bench_patient = kneectl_fw::sim::use_bench_patient(__params_start);
+  put(bench_patient ? "bench patient: the record's\n" : "bench patient: the paper's\n");
+#endif
   kneectl_fw::sim::configure(params.rate_hz);
 #if defined(KNEECTL_FW_SEMIHOSTING)
   kneectl::ClosedLoopConfig<float> figures_config = bench;
@@ -144,15 +176,20 @@ extern "C" int kneectl_fw_main() {
   figures_config.controller.reference.ramp_s = params.reference.ramp_s;
   g_figures = kneectl_fw::PaperFigures<float>::for_config(figures_config);
   kneectl_fw::sim::set_recorder(record);
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+  const std::uint32_t run_ticks = kneectl_fw::sim::run_ticks();
+#else
   const auto run_ticks = static_cast<std::uint32_t>(bench.duration_ticks + 1u);
+#endif
 #else
   const std::uint32_t run_ticks = 0;  // forever
 #endif
 #if defined(KNEECTL_FW_MEASURE_SUPERVISOR)
   kneectl_fw::supervisor_probe_init(params);
 #endif
-  const kneectl_error se = kneectl_fw::rt::start(params, run_ticks);
-  if (se != KNEECTL_OK) return refuse(200u + static_cast<std::uint32_t>(se), "params refused: ", "kneectl_init or rate_hz");
+  const kneectl_error se = kneectl_fw::rt::start(params, options, run_ticks);
+  if (se != KNEECTL_OK)
+    return refuse(200u + static_cast<std::uint32_t>(se), "params refused: ", "kneectl_init_with_options or rate_hz");
 
   // Idle: everything happens in SysTick and PendSV.
   while (!kneectl_fw::rt::done()) idle();
@@ -175,6 +212,21 @@ extern "C" int kneectl_fw_main() {
   put_duration("ctrl", s.controller, s.ticks);
 #if defined(KNEECTL_FW_MEASURE_SUPERVISOR)
   put_duration("sup", s.supervisor, s.ticks);
+#endif
+#if defined(KNEECTL_FW_BENCH_PATIENT)
+  for (std::uint32_t i = 0; i < g_bench_count; ++i) {
+    const BenchSample& b = g_bench_samples[i];
+    put("bench_sample ");
+    text::put_uint(put, b.tick);
+    put(" ");
+    text::put_uint(put, b.mode);
+    put(" ");
+    text::put_hex32(put, std::bit_cast<std::uint32_t>(b.theta_rad));  // exact bits
+    put(" ");
+    text::put_hex32(put, std::bit_cast<std::uint32_t>(b.fatigue_estimate));
+    put("\n");
+  }
+  text::put_line_uint(put, "bench_samples", g_bench_count);
 #endif
   text::put_line_uint(put, "rt_plant_steps", kneectl_fw::sim::plant_steps());
   text::put_line_uint(put, "rt_records", g_records);

@@ -47,15 +47,9 @@ void stop_ticking() noexcept {
 
 }  // namespace
 
-kneectl_error start(const kneectl_params& params, std::uint32_t run_ticks) noexcept {
+kneectl_error start(const kneectl_params& params, const kneectl_options& options, std::uint32_t run_ticks) noexcept {
   kneectl_hal_disable_outputs();
-#if defined(KNEECTL_FW_ESTIMATOR_TICK)
-  // Measurement image only (fw_rt_cost_estimator): μ̂ from the estimator, to
-  // count its tick on the target (issue 15).
-  const kneectl_error e = kneectl_init_estimator(&g_controller, &params);
-#else
-  const kneectl_error e = kneectl_init(&g_controller, &params);
-#endif
+  const kneectl_error e = kneectl_init_with_options(&g_controller, &params, &options);
   if (e != KNEECTL_OK) return e;
   // One SysTick period per tick, a whole number of counter clocks in 24 bits.
   const float period = static_cast<float>(kneectl_hal_cycles_hz()) / params.rate_hz;

@@ -38,13 +38,13 @@ struct Stats {
   std::uint32_t faults_reported = 0;
 };
 
-// Initialises the controller from params, enables the outputs, starts the
-// watchdog (three periods) and SysTick. Returns KNEECTL_OK, the kneectl_init()
-// error, or KNEECTL_ERROR_INVALID_PARAMS when rate_hz does not divide the
+// Initialises the controller from params and options (kneectl_init_with_options()), enables the outputs, starts the
+// watchdog (three periods) and SysTick. Returns KNEECTL_OK, the
+// kneectl_init_with_options() error, or KNEECTL_ERROR_INVALID_PARAMS when rate_hz does not divide the
 // counter clock into a whole SysTick period. On error nothing is started and
 // the outputs stay disabled. run_ticks > 0: stop after that many ticks (test
 // builds), outputs disabled and the watchdog stopped at the end.
-kneectl_error start(const kneectl_params& params, std::uint32_t run_ticks) noexcept;
+kneectl_error start(const kneectl_params& params, const kneectl_options& options, std::uint32_t run_ticks) noexcept;
 
 [[nodiscard]] bool done() noexcept;
 [[nodiscard]] const Stats& stats() noexcept;

@@ -37,7 +37,7 @@ extern "C" {
 #endif
 
 /* This header's API version; kneectl_api_version() returns the library's. */
-#define KNEECTL_API_VERSION 3u
+#define KNEECTL_API_VERSION 4u
 /* 2: issue 22, the storage grew (stimulation config and limits).
  * 3: issue 19, the storage is 4096 B (KNEECTL_CONTROLLER_STORAGE_BYTES), and
  *    kneectl_safety_params gained max_fault_damping_torque_Nm at its end
@@ -45,7 +45,13 @@ extern "C" {
  *    sizeof(kneectl_params) stays 184). No function changed. A v1/v2 caller
  *    recompiles (its kneectl_controller objects grow) and starts its params
  *    from kneectl_default_params(), never from raw bytes, so the new field is
- *    0 (off). Source stays compatible; the library's SONAME moved to 0.2. */
+ *    0 (off). Source stays compatible; the library's SONAME moved to 0.2.
+ * 4: issue 24, kneectl_options gained kneectl_estimator_options estimator at
+ *    its end (the estimator's tuning; 140 -> 172 B), and the parameter block
+ *    (params_blob.h) carries kneectl_options too: its read and write take
+ *    one. kneectl_params is unchanged. A v3 binary's options (struct_size
+ *    140) are refused with KNEECTL_ERROR_STRUCT_SIZE, never half read; source
+ *    that fills its options from kneectl_default_options() recompiles as is. */
 
 /* Return codes. */
 typedef enum kneectl_error {
@@ -284,6 +290,23 @@ typedef struct kneectl_model_params {
   float c0, c1, c2, c3;                                                    /* muscle torque (eq 3) */
 } kneectl_model_params;
 
+/* The fatigue estimator's tuning (kneectl_options.estimator; the C++
+ * FatigueEstimatorConfig<float>, docs/model.md section 11), used when
+ * fatigue_source is KNEECTL_FATIGUE_SOURCE_ESTIMATOR. X(type, name): the C++
+ * member has the same name (as KNEECTL_SAFETY_PARAMS_FIELDS). Append only. */
+#define KNEECTL_ESTIMATOR_OPTIONS_FIELDS(X)                                                     \
+  X(float, angle_noise_rad)             /* σ of the measured angle, > 0 */                      \
+  X(float, torque_noise_Nm_sqrt_s)      /* unmodelled joint torque, >= 0 */                     \
+  X(float, activation_noise_per_sqrt_s) /* eq 6's error, >= 0 */                                \
+  X(float, fatigue_noise_per_sqrt_s)    /* eq 5's fatigue term's error (at α = 1), >= 0 */      \
+  X(float, recovery_noise_per_sqrt_s)   /* eq 5's recovery term's error, >= 0 */                \
+  X(float, strength_noise_per_sqrt_s)   /* drift of the patient's strength, >= 0 */             \
+  X(float, initial_strength_std)        /* σ of the strength scale at the start, >= 0 */          \
+  X(float, disturbance_noise_Nm_per_sqrt_s) /* random walk of a joint torque bias, >= 0; 0 = off */
+typedef struct kneectl_estimator_options {
+  KNEECTL_ESTIMATOR_OPTIONS_FIELDS(KNEECTL_DECLARE_FIELD)
+} kneectl_estimator_options;
+
 typedef struct kneectl_options {
   uint32_t struct_size;            /* sizeof(kneectl_options); set by kneectl_default_options() */
   float recovery_threshold;        /* μ_rec of KNEECTL_SCHEDULER_HYSTERESIS, in (fatigue_threshold, 1] */
@@ -295,6 +318,7 @@ typedef struct kneectl_options {
   float fade_s;                    /* blend: the outgoing actuator fades to 0 over this window */
   uint32_t fatigue_source;         /* KNEECTL_FATIGUE_SOURCE_* */
   kneectl_model_params model;
+  kneectl_estimator_options estimator; /* API v4 (issue 24) */
 } kneectl_options;
 
 /* Storage for one controller, sized and aligned for the C++ object it holds

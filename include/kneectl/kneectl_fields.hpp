@@ -55,6 +55,8 @@
 // kneectl.h's KNEECTL_PID_OPTIONS_FIELDS, as X(c, cpp) lines for one loop.
 #define KNEECTL_MOTOR_PID_OPTION(type, name) KNEECTL_OPTION_X(motor_pid.name, motor_pid.name)
 #define KNEECTL_FES_PID_OPTION(type, name) KNEECTL_OPTION_X(fes_pid.name, fes_pid.name)
+// kneectl.h's KNEECTL_ESTIMATOR_OPTIONS_FIELDS, as X(c, cpp) lines.
+#define KNEECTL_ESTIMATOR_OPTION(type, name) KNEECTL_OPTION_X(estimator.name, estimator.name)
 
 // KNEECTL_OPTION_X is the X of the expansion (a macro cannot pass X on
 // through kneectl.h's one-argument list).
@@ -82,7 +84,8 @@
   X(model.c0, model.muscle.c0)                            \
   X(model.c1, model.muscle.c1)                            \
   X(model.c2, model.muscle.c2)                            \
-  X(model.c3, model.muscle.c3)
+  X(model.c3, model.muscle.c3)                            \
+  KNEECTL_ESTIMATOR_OPTIONS_FIELDS(KNEECTL_ESTIMATOR_OPTION)
 
 namespace kneectl::c_fields {
 
@@ -181,13 +184,20 @@ inline constexpr Path param_paths[] = {
     KNEECTL_PARAMS_FIELDS(KNEECTL_PARAM_PATH) KNEECTL_SAFETY_PARAMS_FIELDS(KNEECTL_SAFETY_PATH)
         KNEECTL_OPTION_PATH(recovery_threshold, scheduler.recovery_threshold)
             KNEECTL_OPTION_PATH(fatigue_source, estimator.enabled)};
-// kneectl_options' fields (kneectl_init_with_options() only: a firmware
-// that never calls it links none of these names).
+// kneectl_options' fields (kneectl_init_with_options() only). A firmware
+// build may define KNEECTL_C_OPTION_PATHS=0 to leave these names out (about
+// 3 KB of strings, which the string pool keeps in any image that links the C
+// API): an option's error then names its bare member ("mass_kg").
+#ifndef KNEECTL_C_OPTION_PATHS
+#define KNEECTL_C_OPTION_PATHS 1
+#endif
+#if KNEECTL_C_OPTION_PATHS
 inline constexpr Path option_paths[] = {
 #define KNEECTL_OPTION_X KNEECTL_OPTION_PATH
     KNEECTL_OPTIONS_FIELDS(KNEECTL_OPTION_PATH)
 #undef KNEECTL_OPTION_X
 };
+#endif
 #undef KNEECTL_PARAM_PATH
 #undef KNEECTL_SAFETY_PATH
 #undef KNEECTL_OPTION_PATH
@@ -222,8 +232,12 @@ template <std::size_t N>
 [[nodiscard]] constexpr const char* c_path(const ParamError& e) noexcept { return c_path(e, param_paths); }
 // A kneectl_options or kneectl_params field's path (kneectl_init_with_options()).
 [[nodiscard]] constexpr const char* c_option_path(const ParamError& e) noexcept {
+#if KNEECTL_C_OPTION_PATHS
   const char* p = c_path(e, option_paths);
   return p != e.field ? p : c_path(e);
+#else
+  return c_path(e);
+#endif
 }
 
 }  // namespace kneectl::c_fields

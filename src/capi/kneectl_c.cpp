@@ -46,7 +46,8 @@ static_assert(sizeof(kneectl::ControllerState<float>) <= 256, "controller run st
 // (AAPCS Cortex-M, x86-64, AArch64: uint64_t 8-aligned); the structs have no
 // interior padding. A change here is an ABI change: append fields only and
 // bump KNEECTL_API_VERSION.
-static_assert(KNEECTL_API_VERSION == 3u, "layout below is API version 3 (v1; storage 1280 B in v2, 4096 B in v3)");
+static_assert(KNEECTL_API_VERSION == 4u,
+              "layout below is API version 4 (v1; storage 1280 B in v2, 4096 B in v3; options.estimator in v4)");
 #define KNEECTL_AT(type, field, offset) static_assert(offsetof(type, field) == (offset), #type "." #field)
 static_assert(sizeof(kneectl_reference_params) == 28);
 KNEECTL_AT(kneectl_reference_params, type, 0);
@@ -131,7 +132,11 @@ KNEECTL_AT(kneectl_model_params, mass_kg, 0);
 KNEECTL_AT(kneectl_model_params, phi0_rad, 20);
 KNEECTL_AT(kneectl_model_params, c0, 48);
 KNEECTL_AT(kneectl_model_params, c3, 60);
-static_assert(sizeof(kneectl_options) == 140);
+static_assert(sizeof(kneectl_estimator_options) == 32);
+KNEECTL_AT(kneectl_estimator_options, angle_noise_rad, 0);
+KNEECTL_AT(kneectl_estimator_options, initial_strength_std, 24);
+KNEECTL_AT(kneectl_estimator_options, disturbance_noise_Nm_per_sqrt_s, 28);
+static_assert(sizeof(kneectl_options) == 172);  // 140 B in v3, before the estimator's options
 KNEECTL_AT(kneectl_options, struct_size, 0);
 KNEECTL_AT(kneectl_options, recovery_threshold, 4);
 KNEECTL_AT(kneectl_options, motor_pid, 8);
@@ -142,6 +147,7 @@ KNEECTL_AT(kneectl_options, preactivate_s, 64);
 KNEECTL_AT(kneectl_options, fade_s, 68);
 KNEECTL_AT(kneectl_options, fatigue_source, 72);
 KNEECTL_AT(kneectl_options, model, 76);
+KNEECTL_AT(kneectl_options, estimator, 140);
 static_assert(sizeof(kneectl_controller) == KNEECTL_CONTROLLER_STORAGE_BYTES + 8);
 KNEECTL_AT(kneectl_controller, storage, 0);
 KNEECTL_AT(kneectl_controller, initialized, KNEECTL_CONTROLLER_STORAGE_BYTES);

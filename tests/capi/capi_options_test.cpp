@@ -225,6 +225,26 @@ TEST(CapiOptions, EveryOptionFieldIsNamed) {
       {"options.model.inertia_kgm2", [](kneectl_params&, kneectl_options& o) { o.model.inertia_kgm2 = INFINITY; }},
       {"options.model.d4", [](kneectl_params&, kneectl_options& o) { o.model.d4 = NAN; }},
       {"options.model.c2", [](kneectl_params&, kneectl_options& o) { o.model.c2 = NAN; }},
+      {"options.estimator.angle_noise_rad",
+       [](kneectl_params&, kneectl_options& o) {
+         o.fatigue_source = KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
+         o.estimator.angle_noise_rad = 0.0f;  // > 0
+       }},
+      {"options.estimator.initial_strength_std",
+       [](kneectl_params&, kneectl_options& o) {
+         o.fatigue_source = KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
+         o.estimator.initial_strength_std = -1.0f;
+       }},
+      {"options.estimator.fatigue_noise_per_sqrt_s",
+       [](kneectl_params&, kneectl_options& o) {
+         o.fatigue_source = KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
+         o.estimator.fatigue_noise_per_sqrt_s = NAN;
+       }},
+      {"options.estimator.disturbance_noise_Nm_per_sqrt_s",
+       [](kneectl_params&, kneectl_options& o) {
+         o.fatigue_source = KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
+         o.estimator.disturbance_noise_Nm_per_sqrt_s = -0.1f;
+       }},
       {"rate_hz", [](kneectl_params& p, kneectl_options&) { p.rate_hz = 0.0f; }},  // params keep their paths
   };
   for (const BadOption& bc : cases) {
@@ -242,6 +262,65 @@ TEST(CapiOptions, EveryOptionFieldIsNamed) {
     kneectl_command cmd{};
     EXPECT_EQ(kneectl_tick(&ctrl, 0.0f, &cmd), KNEECTL_ERROR_NOT_INITIALIZED) << bc.field;
   }
+}
+
+// Issue 24: the estimator's tuning from C. The defaults are the C++ ones,
+// field by field (kneectl.h's list), and tuned options run the C++ estimator
+// with the same tuning, bit for bit.
+TEST(CapiOptions, EstimatorOptionsDefaultToTheCppTuning) {
+  const kneectl_options o = default_options();
+  const kneectl::FatigueEstimatorConfig<float> cpp{};
+#define KNEECTL_EXPECT_DEFAULT(type, name) EXPECT_TRUE(same_bits(o.estimator.name, cpp.name)) << #name;
+  KNEECTL_ESTIMATOR_OPTIONS_FIELDS(KNEECTL_EXPECT_DEFAULT)
+#undef KNEECTL_EXPECT_DEFAULT
+}
+
+TEST(CapiOptions, EstimatorTuningReachesTheEstimator) {
+  const kneectl_params p = paper_params();
+  kneectl_options o = default_options();
+  o.fatigue_source = KNEECTL_FATIGUE_SOURCE_ESTIMATOR;
+  kneectl_controller defaults{};
+  ASSERT_EQ(kneectl_init_with_options(&defaults, &p, &o), KNEECTL_OK);
+  o.estimator.angle_noise_rad = 0.004f;
+  o.estimator.torque_noise_Nm_sqrt_s = 0.8f;
+  o.estimator.fatigue_noise_per_sqrt_s = 0.2f;
+  o.estimator.initial_strength_std = 0.1f;
+  o.estimator.disturbance_noise_Nm_per_sqrt_s = 0.5f;  // carried, whatever the filter makes of it
+  kneectl_controller tuned{};
+  ASSERT_EQ(kneectl_init_with_options(&tuned, &p, &o), KNEECTL_OK);
+  kneectl::ControllerConfig<Scalar> c{};
+  c.estimator.enabled = true;
+  c.estimator.angle_noise_rad = 0.004f;
+  c.estimator.torque_noise_Nm_sqrt_s = 0.8f;
+  c.estimator.fatigue_noise_per_sqrt_s = 0.2f;
+  c.estimator.initial_strength_std = 0.1f;
+  c.estimator.disturbance_noise_Nm_per_sqrt_s = 0.5f;
+  c.model.muscle.dynamics = c.observer;  // the C API's one muscle model
+  const std::vector<Tick> with_tuning = run_c(tuned);
+  expect_same(with_tuning, run_cpp(c));
+  // On the paper run the model is the plant, so μ̂ is the same with any
+  // tuning (no innovation); its σ is the tuning's.
+  kneectl_command cmd{};
+  for (int k = 0; k < 100; ++k) {
+    ASSERT_EQ(kneectl_tick(&tuned, 0.0f, &cmd), KNEECTL_OK);
+    ASSERT_EQ(kneectl_tick(&defaults, 0.0f, &cmd), KNEECTL_OK);
+  }
+  float sd_tuned = 0.0f, sd_defaults = 0.0f;
+  ASSERT_EQ(kneectl_fatigue_std(&tuned, &sd_tuned), KNEECTL_OK);
+  ASSERT_EQ(kneectl_fatigue_std(&defaults, &sd_defaults), KNEECTL_OK);
+  EXPECT_NE(sd_tuned, sd_defaults) << "the tuning changed nothing";
+}
+
+// API v4: a v3 caller's options (140 B, before the estimator's) are refused
+// by their size, never read short.
+TEST(CapiOptions, ApiV3OptionsSizeIsRefused) {
+  const kneectl_params p = paper_params();
+  kneectl_options o = default_options();
+  EXPECT_EQ(sizeof(kneectl_options), 172u);
+  o.struct_size = 140u;
+  const char* field = nullptr;
+  EXPECT_EQ(kneectl_validate_options(&p, &o, &field, nullptr), KNEECTL_ERROR_STRUCT_SIZE);
+  EXPECT_STREQ(field, "options.struct_size");
 }
 
 TEST(CapiOptions, StructSizeAndNullAreRefused) {

@@ -42,7 +42,7 @@ static void test_version_and_struct_size(void) {
   const char* expected = NULL;
   kneectl_params* short_params;
 
-  CHECK(KNEECTL_API_VERSION == 3u); /* issue 19: the storage grew to 4096 B */
+  CHECK(KNEECTL_API_VERSION == 4u); /* issue 24: kneectl_options gained the estimator options */
   CHECK(kneectl_api_version() == KNEECTL_API_VERSION);
 
   memset(&ctrl, 0, sizeof ctrl);

@@ -3,6 +3,6 @@
 # main build.
 cmake_minimum_required(VERSION 3.25)
 project(kneectl_consumer LANGUAGES CXX)
-find_package(kneectl 0.2 REQUIRED)
+find_package(kneectl 0.3 REQUIRED)
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE kneectl::core)

@@ -3,7 +3,7 @@
 # tests/package_test.cmake, not by the main build.
 cmake_minimum_required(VERSION 3.25)
 project(kneectl_consumer_c LANGUAGES C)
-find_package(kneectl 0.2 REQUIRED COMPONENTS c)
+find_package(kneectl 0.3 REQUIRED COMPONENTS c)
 add_executable(consumer_c_static main.c)
 target_link_libraries(consumer_c_static PRIVATE kneectl::c)
 add_executable(consumer_c_shared main.c)

@@ -13,6 +13,7 @@ set(fw_blob_dir ${CMAKE_CURRENT_BINARY_DIR}/params_blobs)
 if(TARGET knee_sim)
   add_executable(params_blob_test params_blob_test.cpp)
   target_link_libraries(params_blob_test PRIVATE kneectl::sim kneectl::c kneectl_warnings)
+  target_include_directories(params_blob_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/include)  # bench_patient.hpp
   add_test(NAME params_blob_unit COMMAND params_blob_test)
   file(MAKE_DIRECTORY ${fw_blob_dir})
   add_test(NAME params_blob_export_paper
@@ -21,30 +22,88 @@ if(TARGET knee_sim)
   add_test(NAME params_blob_roundtrip_paper
     COMMAND params_blob_test --check-export ${fw_blob_dir}/paper.bin ${PROJECT_SOURCE_DIR}/config/paper.yaml)
   set_tests_properties(params_blob_roundtrip_paper PROPERTIES FIXTURES_REQUIRED fw_paper_blob)
-  # Bad input: one error line, non-zero exit, no file.
-  add_test(NAME params_blob_export_refuses_pid_options
+  # Issue 24: the block carries everything kneectl_options does, so what C
+  # API v3's block refused now exports and reads back, field for field.
+  set(fw_blob_now_exported
+    "pid_options|controller.motor_pid.anti_windup=back_calculation"
+    "estimator|controller.fatigue_source=estimator|controller.estimator.angle_noise_deg=0.2|controller.estimator.disturbance_noise_Nm_per_sqrt_s=0.3"
+    "hysteresis|controller.scheduler.type=hysteresis|controller.scheduler.recovery_threshold=0.97"
+    "handover|controller.handover.type=blend|controller.feedforward=true")
+  set(fw_blob_config_tests)
+  foreach(entry IN LISTS fw_blob_now_exported)
+    string(REPLACE "|" ";" parts "${entry}")
+    list(POP_FRONT parts what)
+    set(set_args)
+    foreach(kv IN LISTS parts)
+      list(APPEND set_args --set ${kv})
+    endforeach()
+    add_test(NAME params_blob_export_paper_${what}
+      COMMAND knee_sim --config ${PROJECT_SOURCE_DIR}/config/paper.yaml ${set_args}
+              --export-params ${fw_blob_dir}/paper_${what}.bin)
+    add_test(NAME params_blob_roundtrip_paper_${what}
+      COMMAND params_blob_test --check-export ${fw_blob_dir}/paper_${what}.bin ${PROJECT_SOURCE_DIR}/config/paper.yaml
+              ${parts})
+    set_tests_properties(params_blob_export_paper_${what} PROPERTIES FIXTURES_SETUP fw_blob_paper_${what})
+    set_tests_properties(params_blob_roundtrip_paper_${what} PROPERTIES FIXTURES_REQUIRED fw_blob_paper_${what})
+    list(APPEND fw_blob_config_tests params_blob_export_paper_${what} params_blob_roundtrip_paper_${what})
+  endforeach()
+  # Every shipped config exports and reads back, but those the C API cannot
+  # express at all (simulation-only features), which are refused by key:
+  # exit 3, one stderr line naming it, no file (export_refused.cmake).
+  set(fw_simulation_only_configs "identification|controller.scheduler.type" "session_60min|controller.reference.type")
+  file(GLOB fw_shipped_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/config/*.yaml)
+  foreach(config IN LISTS fw_shipped_configs)
+    get_filename_component(name ${config} NAME_WE)
+    set(refused_key "")
+    foreach(entry IN LISTS fw_simulation_only_configs)
+      string(REPLACE "|" ";" parts "${entry}")
+      list(GET parts 0 only)
+      if(only STREQUAL name)
+        list(GET parts 1 refused_key)
+      endif()
+    endforeach()
+    if(refused_key)
+      add_test(NAME params_blob_export_refuses_${name}
+        COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${config}
+                -DOUT=${fw_blob_dir}/refused_${name}.bin -DKEY=${refused_key} -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
+      list(APPEND fw_blob_config_tests params_blob_export_refuses_${name})
+    elseif(NOT name STREQUAL "paper")
+      add_test(NAME params_blob_export_${name} COMMAND knee_sim --config ${config} --export-params ${fw_blob_dir}/${name}.bin)
+      add_test(NAME params_blob_roundtrip_${name} COMMAND params_blob_test --check-export ${fw_blob_dir}/${name}.bin ${config})
+      set_tests_properties(params_blob_export_${name} PROPERTIES FIXTURES_SETUP fw_blob_${name})
+      set_tests_properties(params_blob_roundtrip_${name} PROPERTIES FIXTURES_REQUIRED fw_blob_${name})
+      list(APPEND fw_blob_config_tests params_blob_export_${name} params_blob_roundtrip_${name})
+    endif()
+  endforeach()
+  # A config the C API refuses in float: one error line naming the C field.
+  add_test(NAME params_blob_export_refuses_float_invalid
     COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
-            -DOUT=${fw_blob_dir}/refused.bin "-DSETS=controller.motor_pid.anti_windup=back_calculation"
-            -DKEY=controller.motor_pid.anti_windup -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
-  add_test(NAME params_blob_export_refuses_estimator
-    COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
-            -DOUT=${fw_blob_dir}/refused_estimator.bin "-DSETS=controller.fatigue_source=estimator"
-            -DKEY=controller.fatigue_source -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
-  add_test(NAME params_blob_export_refuses_recovery_threshold
-    COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
-            -DOUT=${fw_blob_dir}/refused_hysteresis.bin
-            "-DSETS=controller.scheduler.type=hysteresis|controller.scheduler.recovery_threshold=0.97"
-            -DKEY=controller.scheduler.recovery_threshold -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
-  set(fw_bad_blob_kinds payload_crc format_version struct_size api_version)
+            -DOUT=${fw_blob_dir}/refused_observer.bin
+            "-DSETS=controller.fatigue_observer.fatigue_tau_s=20"
+            -DKEY=controller.fatigue_observer -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
+  list(APPEND fw_blob_config_tests params_blob_export_refuses_float_invalid)
+  # The firmware bench's tired patient (issue 24): its block (fixture
+  # fw_tired_blob) and the record of its plant.
+  add_test(NAME params_blob_export_tired_patient_fw
+    COMMAND knee_sim --config ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml --export-params ${fw_blob_dir}/tired_patient_fw.bin)
+  add_test(NAME params_blob_bench_tired_patient
+    COMMAND params_blob_test --write-bench ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml ${fw_blob_dir}/tired_patient_bench.bin)
+  add_test(NAME params_blob_export_tired_patient_observer
+    COMMAND knee_sim --config ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml --set controller.fatigue_source=observer
+            --export-params ${fw_blob_dir}/tired_patient_observer.bin)
+  set_tests_properties(params_blob_export_tired_patient_fw params_blob_bench_tired_patient
+    params_blob_export_tired_patient_observer PROPERTIES FIXTURES_SETUP fw_tired_blob)
+  list(APPEND fw_blob_config_tests params_blob_export_tired_patient_fw params_blob_bench_tired_patient
+       params_blob_export_tired_patient_observer)
+  set(fw_bad_blob_kinds payload_crc format_version format_v1 struct_size api_version)
   foreach(kind IN LISTS fw_bad_blob_kinds)
     add_test(NAME params_blob_make_${kind}
       COMMAND params_blob_test --make-bad ${kind} ${fw_blob_dir}/paper.bin ${fw_blob_dir}/bad_${kind}.bin)
     set_tests_properties(params_blob_make_${kind} PROPERTIES FIXTURES_REQUIRED fw_paper_blob
                          FIXTURES_SETUP fw_bad_blob_${kind} LABELS params_blob)
   endforeach()
-  set_tests_properties(params_blob_unit params_blob_export_paper params_blob_roundtrip_paper
-    params_blob_export_refuses_pid_options params_blob_export_refuses_estimator
-    params_blob_export_refuses_recovery_threshold PROPERTIES LABELS params_blob)
+  set_tests_properties(params_blob_unit params_blob_export_paper params_blob_roundtrip_paper ${fw_blob_config_tests}
+    PROPERTIES LABELS params_blob)
 endif()
 
 find_program(KNEECTL_ARM_GXX arm-none-eabi-g++)
@@ -71,7 +130,7 @@ set(KNEECTL_FW_CTRL_ELF ${KNEECTL_FW_BINARY_DIR}/fw_ctrl_only.elf)
 set(KNEECTL_FW_EXIT_ELF ${KNEECTL_FW_BINARY_DIR}/fw_exit_status.elf)
 set(KNEECTL_FW_CAPI_LIB ${KNEECTL_FW_BINARY_DIR}/libfw_kneectl_c.a)
 set(KNEECTL_FW_RT_ELFS)
-foreach(rt IN ITEMS fw_rt fw_rt_default fw_rt_cost fw_rt_hang fw_rt_stall fw_rt_fault fw_rt_product fw_rt_product_hang)
+foreach(rt IN ITEMS fw_rt fw_rt_bench fw_rt_default fw_rt_cost fw_rt_hang fw_rt_stall fw_rt_fault fw_rt_product fw_rt_product_hang)
   list(APPEND KNEECTL_FW_RT_ELFS ${KNEECTL_FW_BINARY_DIR}/${rt}.elf)
 endforeach()
 # Warnings are errors in the cross build exactly when they are in this one.
@@ -80,6 +139,9 @@ if(CMAKE_COMPILE_WARNING_AS_ERROR)
 else()
   set(kneectl_fw_warning_as_error OFF)
 endif()
+# The firmware's estimator (firmware/CMakeLists.txt's option of the same
+# name), chosen here so the tests below know which firmware they test.
+option(KNEECTL_FW_ESTIMATOR "firmware tests: build the fatigue estimator into the firmware" OFF)
 ExternalProject_Add(kneectl_firmware
   SOURCE_DIR ${PROJECT_SOURCE_DIR}/firmware
   BINARY_DIR ${KNEECTL_FW_BINARY_DIR}
@@ -90,6 +152,7 @@ ExternalProject_Add(kneectl_firmware
     -DKNEECTL_ROOT=${PROJECT_SOURCE_DIR}
     -DKNEECTL_EIGEN_INCLUDE_DIR=${kneectl_eigen_dir}
     -DCMAKE_COMPILE_WARNING_AS_ERROR=${kneectl_fw_warning_as_error}
+    -DKNEECTL_FW_ESTIMATOR=${KNEECTL_FW_ESTIMATOR}
   BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR>
   INSTALL_COMMAND ""
   BUILD_ALWAYS ON
@@ -102,18 +165,22 @@ set(fw_dir ${CMAKE_CURRENT_SOURCE_DIR})
 # instruction (a 10 ms tick has room for 78,125), idle time skipped.
 set(fw_icount_shift 7)
 
-# fw_qemu_test(NAME ELF elf OUTPUT file STATUS n [TEXTS "a|b"] [BLOB file] [ICOUNT])
+# fw_qemu_test(NAME ELF elf OUTPUT file STATUS n [TEXTS "a|b"] [BLOB file] [BENCH file] [ICOUNT])
 # One firmware image run on QEMU by run_qemu.cmake: its exit status must be n
 # and every text of TEXTS must appear in what it printed (kept in OUTPUT).
-# ICOUNT runs it under -icount; BLOB loads a parameter block into its sector.
+# ICOUNT runs it under -icount; BLOB loads a parameter block into its sector,
+# BENCH a bench patient record after it (kneectl_fw/bench_patient.hpp).
 function(fw_qemu_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "ICOUNT" "ELF;OUTPUT;STATUS;TEXTS;BLOB" "")
+  cmake_parse_arguments(PARSE_ARGV 1 arg "ICOUNT" "ELF;OUTPUT;STATUS;TEXTS;BLOB;BENCH" "")
   set(args -DQEMU=${KNEECTL_QEMU_ARM} -DELF=${arg_ELF} -DOUTPUT=${arg_OUTPUT} -DEXPECT_STATUS=${arg_STATUS})
   if(arg_ICOUNT)
     list(APPEND args -DICOUNT_SHIFT=${fw_icount_shift})
   endif()
   if(arg_BLOB)
     list(APPEND args -DPARAMS_BLOB=${arg_BLOB})
+  endif()
+  if(arg_BENCH)
+    list(APPEND args -DBENCH_BLOB=${arg_BENCH})
   endif()
   if(arg_TEXTS)
     list(APPEND args "-DEXPECT_TEXTS=${arg_TEXTS}")
@@ -254,6 +321,44 @@ if(TARGET knee_sim)
     set_tests_properties(firmware_rt_refuses_${kind} PROPERTIES FIXTURES_REQUIRED fw_bad_blob_${kind})
     list(APPEND fw_rt_blob_tests firmware_rt_refuses_${kind})
   endforeach()
+  # Issue 24: config/tired_patient.yaml's v2 block (fatigue_source: estimator)
+  # on the bench's tired patient, against the host float run of the same
+  # block (params_blob_test --compare-run). Without the estimator in the
+  # firmware the block is refused by its own code, outputs off, no tick.
+  if(KNEECTL_FW_ESTIMATOR)
+    fw_qemu_test(firmware_rt_tired_patient_qemu
+      ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_bench.elf OUTPUT ${fw_rt_out}/fw_rt_tired_output.txt STATUS 0 ICOUNT
+      BLOB ${fw_blob_dir}/tired_patient_fw.bin BENCH ${fw_blob_dir}/tired_patient_bench.bin
+      TEXTS "bench patient: the record's|rt run ok|rt_overruns 0")
+    set_tests_properties(firmware_rt_tired_patient_qemu PROPERTIES FIXTURES_REQUIRED fw_tired_blob
+                         FIXTURES_SETUP firmware_rt_tired_output TIMEOUT 300)
+    add_test(NAME firmware_rt_tired_patient_matches_host_float
+      COMMAND params_blob_test --compare-run ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml ${fw_rt_out}/fw_rt_tired_output.txt)
+    set_tests_properties(firmware_rt_tired_patient_matches_host_float PROPERTIES FIXTURES_REQUIRED firmware_rt_tired_output)
+    list(APPEND fw_rt_blob_tests firmware_rt_tired_patient_qemu firmware_rt_tired_patient_matches_host_float)
+  else()
+    fw_qemu_test(firmware_rt_refuses_no_estimator
+      ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt.elf OUTPUT ${fw_rt_out}/fw_rt_no_estimator_output.txt STATUS 5 ICOUNT
+      BLOB ${fw_blob_dir}/tired_patient_fw.bin
+      TEXTS "params refused: no_estimator|hal_fault source 9 code 112|hal_actuators enabled 0 torque_Nm 0.000000|hal_actuators current_mA 0.000000|rt_ticks 0")
+    set_tests_properties(firmware_rt_refuses_no_estimator PROPERTIES FIXTURES_REQUIRED fw_tired_blob)
+    list(APPEND fw_rt_blob_tests firmware_rt_refuses_no_estimator)
+  endif()
+  # The same bench with the observer (no estimator needed): the block's v2
+  # path and the bench's tired patient reproduce the host float run in any
+  # firmware.
+  fw_qemu_test(firmware_rt_tired_patient_observer_qemu
+    ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_bench.elf OUTPUT ${fw_rt_out}/fw_rt_tired_observer_output.txt STATUS 0 ICOUNT
+    BLOB ${fw_blob_dir}/tired_patient_observer.bin BENCH ${fw_blob_dir}/tired_patient_bench.bin
+    TEXTS "bench patient: the record's|rt run ok|rt_overruns 0")
+  set_tests_properties(firmware_rt_tired_patient_observer_qemu PROPERTIES FIXTURES_REQUIRED fw_tired_blob
+                       FIXTURES_SETUP firmware_rt_tired_observer_output TIMEOUT 300)
+  add_test(NAME firmware_rt_tired_patient_observer_matches_host_float
+    COMMAND params_blob_test --compare-run ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml
+            ${fw_rt_out}/fw_rt_tired_observer_output.txt controller.fatigue_source=observer)
+  set_tests_properties(firmware_rt_tired_patient_observer_matches_host_float PROPERTIES
+                       FIXTURES_REQUIRED firmware_rt_tired_observer_output)
+  list(APPEND fw_rt_blob_tests firmware_rt_tired_patient_observer_qemu firmware_rt_tired_patient_observer_matches_host_float)
 endif()
 # No block at all (an empty sector): refused as "magic".
 fw_qemu_test(firmware_rt_refuses_missing_blob

@@ -33,6 +33,14 @@ if(DEFINED PARAMS_BLOB)
   endif()
   list(APPEND extra_args -device "loader,file=${PARAMS_BLOB},addr=0x003FF000")
 endif()
+# Issue 24: -DBENCH_BLOB=file, the bench's patient record (kneectl_fw/bench_patient.hpp)
+# 2048 B into the parameter sector.
+if(DEFINED BENCH_BLOB)
+  if(NOT EXISTS "${BENCH_BLOB}")
+    message(FATAL_ERROR "run_qemu.cmake: ${BENCH_BLOB} does not exist")
+  endif()
+  list(APPEND extra_args -device "loader,file=${BENCH_BLOB},addr=0x003FF800")
+endif()
 
 # Semihosting output goes to a file chardev: with -nographic QEMU would
 # otherwise write it to the controlling terminal, not to our stdout.

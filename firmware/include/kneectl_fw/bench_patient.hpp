@@ -1,0 +1,42 @@
+// The test bench's simulated patient, when it is not the paper's (issue 24:
+// config/tired_patient.yaml's tired, weaker patient). A test-only record
+// that the host writes (params_blob_test --write-bench) and QEMU's loader
+// puts at bench_patient_offset in the parameter sector, after the parameter
+// block; hal_mps2_sim.cpp reads it in images built with
+// KNEECTL_FW_BENCH_PATIENT. The plant travels in the C API's own structs, so
+// the fields are kneectl_fields.hpp's lists and are not listed again:
+//   params.observer    the patient's T_a, T_f, T_r, μ_min; substeps = RK4 steps per tick
+//   options.model      the patient's shank, passive and muscle torque (eq 1-3)
+// Both sides are little-endian with the layout kneectl_c.cpp asserts.
+#pragma once
+
+#include <cstdint>
+
+#include "kneectl/closed_loop.hpp"
+#include "kneectl/kneectl.h"
+#include "kneectl/kneectl_fields.hpp"
+
+namespace kneectl_fw {
+
+inline constexpr std::uint32_t bench_patient_magic = 0x42424E4Bu;  // bytes 'K' 'N' 'B' 'B'
+inline constexpr std::uint32_t bench_patient_offset = 2048;        // from the sector's start
+
+struct BenchPatient {
+  std::uint32_t magic;
+  std::uint32_t duration_ticks;  // ticks 0 … N are run
+  float initial_state[4];        // θ, ω, α, μ (state_index order)
+  kneectl_params params;
+  kneectl_options options;
+};
+
+// The plant a record describes.
+inline kneectl::PlantParams<float> bench_plant(const BenchPatient& b) noexcept {
+  kneectl::ControllerConfig<float> k{};
+  kneectl::c_fields::from_c(b.params, k);
+  kneectl::c_fields::from_c(b.options, k);
+  kneectl::PlantParams<float> plant = k.model;
+  plant.muscle.dynamics = k.observer;
+  return plant;
+}
+
+}  // namespace kneectl_fw
