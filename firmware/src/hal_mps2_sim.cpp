@@ -95,8 +95,7 @@ bool use_bench_patient(const unsigned char* sector) noexcept {
   g_plant = kneectl::KneePlant<float>(kneectl_fw::bench_plant(b));
   g_substeps = b.params.observer.substeps;
   g_run_ticks = b.duration_ticks + 1u;
-  const kneectl::PlantState<float> x0 =
-      kneectl::make_plant_state(b.initial_state[0], b.initial_state[1], b.initial_state[2], b.initial_state[3]);
+  const kneectl::PlantState<float> x0 = kneectl_fw::bench_initial_state(b);
   g_state[0] = x0;
   g_state[1] = x0;
   return true;

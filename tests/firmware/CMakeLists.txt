@@ -140,8 +140,17 @@ else()
   set(kneectl_fw_warning_as_error OFF)
 endif()
 # The firmware's estimator (firmware/CMakeLists.txt's option of the same
-# name), chosen here so the tests below know which firmware they test.
-option(KNEECTL_FW_ESTIMATOR "firmware tests: build the fatigue estimator into the firmware" OFF)
+# name), chosen here and passed down so the tests below know which firmware
+# they test. Its default is the firmware's own default, read from that file,
+# so a change of the firmware's default changes the tests with it (in a new
+# build directory; an existing one keeps its cached value: -D it).
+file(STRINGS ${PROJECT_SOURCE_DIR}/firmware/CMakeLists.txt fw_estimator_option REGEX "^option\\(KNEECTL_FW_ESTIMATOR ")
+set(fw_estimator_default OFF)
+if(fw_estimator_option MATCHES "[ \t]ON\\)")
+  set(fw_estimator_default ON)
+endif()
+option(KNEECTL_FW_ESTIMATOR "firmware tests: build the fatigue estimator into the firmware" ${fw_estimator_default})
+message(STATUS "kneectl: firmware tests with the estimator built in: ${KNEECTL_FW_ESTIMATOR}")
 ExternalProject_Add(kneectl_firmware
   SOURCE_DIR ${PROJECT_SOURCE_DIR}/firmware
   BINARY_DIR ${KNEECTL_FW_BINARY_DIR}

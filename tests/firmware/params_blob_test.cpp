@@ -456,7 +456,8 @@ struct Sample {
 
 // The host float run: the block's controller through the C API on the
 // bench's plant, as hal_mps2_sim.cpp and rt_tick.cpp run it.
-bool host_run(const kneectl::Scenario& s, std::vector<Sample>& out, std::string& why) {
+bool host_run(const kneectl::Scenario& s, std::vector<Sample>& out, std::uint32_t& first_fault, std::string& why) {
+  first_fault = KNEECTL_FAULT_NONE;
   Config c = defaults();
   if (const auto e = kneectl::to_c_params(s, c.p, c.o)) {
     why = *e;
@@ -480,8 +481,7 @@ bool host_run(const kneectl::Scenario& s, std::vector<Sample>& out, std::string&
   const kneectl::KneePlant<float> plant(kneectl_fw::bench_plant(bench));
   const kneectl::Rk4Stepper<float> stepper{bench.params.observer.substeps};
   const float dt_s = 1.0f / back.p.rate_hz;
-  kneectl::PlantState<float> x = kneectl::make_plant_state(bench.initial_state[0], bench.initial_state[1],
-                                                           bench.initial_state[2], bench.initial_state[3]);
+  kneectl::PlantState<float> x = kneectl_fw::bench_initial_state(bench);
   std::uint32_t last_mode = 0;
   for (std::uint32_t k = 0; k <= bench.duration_ticks; ++k) {
     kneectl_sample sample{};
@@ -493,6 +493,7 @@ bool host_run(const kneectl::Scenario& s, std::vector<Sample>& out, std::string&
       why = "tick failed";
       return false;
     }
+    if (first_fault == KNEECTL_FAULT_NONE) first_fault = cmd.fault;
     if (k % 10u == 0u || cmd.mode != last_mode) out.push_back({k, cmd.mode, sample.theta_rad, cmd.fatigue_estimate});
     last_mode = cmd.mode;
     stepper.advance(plant, x, kneectl::PlantInput<float>{cmd.motor_torque_Nm, cmd.u_fes}, dt_s);
@@ -509,7 +510,8 @@ int compare_run(const char* config_path, const char* fw_output) {
   const kneectl::Scenario s = kneectl::load_scenario(config_path, g_overrides);
   std::vector<Sample> host;
   std::string why;
-  if (!host_run(s, host, why)) {
+  std::uint32_t host_fault = KNEECTL_FAULT_NONE;
+  if (!host_run(s, host, host_fault, why)) {
     std::fprintf(stderr, "params_blob_test: %s: %s\n", config_path, why.c_str());
     return 2;
   }
@@ -533,6 +535,9 @@ int compare_run(const char* config_path, const char* fw_output) {
     fw.push_back(x);
   }
   check(record_patient, "the firmware ran the bench record's patient");
+  // A run that faulted (0 N·m, 0 mA) would match trivially: the bench must be healthy.
+  check(host_fault == KNEECTL_FAULT_NONE, "the host float run drives the knee with no fault (fault " +
+                                              std::to_string(host_fault) + ")");
   check(fw.size() == host.size(), "as many samples (every 10th tick and every switch) as the host run: " +
                                       std::to_string(fw.size()) + " and " + std::to_string(host.size()));
   double max_mu = 0, max_theta = 0;

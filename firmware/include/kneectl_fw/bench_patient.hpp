@@ -24,7 +24,7 @@ inline constexpr std::uint32_t bench_patient_offset = 2048;        // from the s
 struct BenchPatient {
   std::uint32_t magic;
   std::uint32_t duration_ticks;  // ticks 0 … N are run
-  float initial_state[4];        // θ, ω, α, μ (state_index order)
+  float initial_state[4];        // the PlantState vector: θ, ω, α, 1 − μ (state_index)
   kneectl_params params;
   kneectl_options options;
 };
@@ -37,6 +37,13 @@ inline kneectl::PlantParams<float> bench_plant(const BenchPatient& b) noexcept {
   kneectl::PlantParams<float> plant = k.model;
   plant.muscle.dynamics = k.observer;
   return plant;
+}
+
+// The initial state a record describes.
+inline kneectl::PlantState<float> bench_initial_state(const BenchPatient& b) noexcept {
+  kneectl::PlantState<float> x;
+  x << b.initial_state[0], b.initial_state[1], b.initial_state[2], b.initial_state[3];
+  return x;
 }
 
 }  // namespace kneectl_fw
