@@ -236,6 +236,9 @@ add_test(NAME firmware_no_heap_no_double
 # Issue 19 deleted the C API's field-path tables and sized the controller
 # storage to the firmware's configuration (768 B): 27,952 B of flash and 776 B
 # of static RAM, so the ratchet comes down to 28 KiB and 1 KiB.
+# Issue 24 (the firmware starts through kneectl_init_with_options(), block
+# v2) left the options' C paths out of the firmware (KNEECTL_C_OPTION_PATHS=0):
+# 26,872 B / 776 B; the product image 33,776 B -> 34,264 B. Budgets unchanged.
 add_test(NAME firmware_controller_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_CTRL_ELF} -DOBJECT=${KNEECTL_FW_CAPI_LIB}
           -DFLASH_BUDGET=28672 -DRAM_BUDGET=1024 -P ${fw_dir}/size_report.cmake)
