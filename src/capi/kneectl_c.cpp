@@ -49,7 +49,8 @@ static_assert(sizeof(kneectl::ControllerState<float>) <= 288, "controller run st
 // Every field's offset is generated from the field lists and held to
 // tests/data/capi_abi_layout.txt by the ctest capi_abi_layout. A change to
 // either is an ABI change: append fields only and bump KNEECTL_API_VERSION.
-static_assert(KNEECTL_API_VERSION == 3u, "layout below is API version 3 (v1; storage 1280 B in v2, 4096 B in v3)");
+static_assert(KNEECTL_API_VERSION == 4u,
+              "layout below is API version 4 (v1; storage 1280 B in v2, 4096 B in v3; options.estimator in v4)");
 static_assert(sizeof(kneectl_reference_params) == 28);
 static_assert(sizeof(kneectl_pid_params) == 20);
 static_assert(sizeof(kneectl_scheduler_params) == 24);
@@ -61,7 +62,8 @@ static_assert(sizeof(kneectl_sample) == 20);
 static_assert(sizeof(kneectl_command) == 56);  // 52 B of fields + tail padding to 8
 static_assert(sizeof(kneectl_pid_options) == 24);
 static_assert(sizeof(kneectl_model_params) == 64);
-static_assert(sizeof(kneectl_options) == 140);
+static_assert(sizeof(kneectl_estimator_options) == 32);
+static_assert(sizeof(kneectl_options) == 172);  // 140 B in v3, before the estimator's options
 static_assert(sizeof(kneectl_controller) == KNEECTL_CONTROLLER_STORAGE_BYTES + 8);
 
 // ---- codes shared with the core -------------------------------------------------
