@@ -44,6 +44,7 @@ void error_line(const std::string& message) { kneectl::cli::error_line(kProgram,
 std::string describe_scenario(const kneectl::Scenario& s) {
   std::string out = "knee_sim: " + s.source + ": " + kneectl::to_string(s.integrator);
   if (s.integrator == kneectl::Integrator::rk4) out += " (" + std::to_string(s.loop.substeps) + " substeps)";
+  if (s.integrator == kneectl::Integrator::rk4_adaptive) out += " (error-controlled substeps, batched kernel)";
   if (s.integrator == kneectl::Integrator::cvode) {
     std::array<char, 64> tol{};
     std::snprintf(tol.data(), tol.size(), " (rtol %g, atol %g)", s.cvode_rtol, s.cvode_atol);
@@ -132,7 +133,7 @@ int main(int argc, char** argv) {
   app.add_option("--set", sets, "override one config value, e.g. controller.scheduler.type=fes_only (repeatable)")
       ->allow_extra_args(false);
   app.add_option("--integrator", integrator, "override simulation.integrator")
-      ->check(CLI::IsMember({"rk4", "cvode"}));
+      ->check(CLI::IsMember({"rk4", "cvode", "rk4-adaptive"}));
   app.add_option("--summary-json", summary_json_path, "also write the summary as JSON to this file");
   app.add_option("--settle-s", settle_s,
                  "report max |error| also for t >= this (default: the end of the reference's ramp; 0 for a sine)")

@@ -63,7 +63,9 @@ int main(int argc, char** argv) {
   CLI::App app{"knee_sweep: run a sweep (grids and seeded draws over config keys) in process; one CSV row per scenario"};
   std::string config_path, sweep_path, out_path, shard_text, runs_dir;
   std::vector<std::string> sets;
+  std::string integrator = kneectl::kSweepDefaultIntegrator;
   unsigned jobs = 1;
+  bool scalar = false;
   app.add_option("--config", config_path, "base scenario YAML (e.g. config/paper.yaml)")->required();
   app.add_option("--sweep", sweep_path, "sweep YAML: seed, samples, parameters (docs/sweep.md)")->required();
   app.add_option("--jobs", jobs, "worker threads (0: one per hardware thread)");
@@ -71,8 +73,12 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_path, "write the CSV here instead of stdout");
   app.add_option("--set", sets, "override one base config value before the draws (repeatable)")->allow_extra_args(false);
   app.add_option("--runs-dir", runs_dir, "also write each scenario's per-tick CSV as DIR/scenario_<index>.csv");
+  app.add_option("--integrator", integrator,
+                 "simulation.integrator for every scenario (default rk4-adaptive; base: the base file's)");
+  app.add_flag("--scalar", scalar, "one scenario at a time instead of the batched simulator (the same rows)");
   if (const std::optional<int> stop = parse(app, kProgram, argc, argv)) return *stop;
   kneectl::SweepOptions options;
+  options.batched = !scalar;
   options.jobs = jobs == 0 ? std::max(1u, std::thread::hardware_concurrency()) : jobs;
   options.runs_dir = runs_dir;
   if (!shard_text.empty()) {
@@ -86,7 +92,7 @@ int main(int argc, char** argv) {
   }
   const std::optional<std::vector<kneectl::Override>> parsed_sets = parse_sets(kProgram, sets);
   if (!parsed_sets) return kExitUsage;
-  const std::vector<kneectl::Override>& overrides = *parsed_sets;
+  const std::vector<kneectl::Override> overrides = kneectl::with_sweep_integrator(integrator, *parsed_sets);
   if (!runs_dir.empty() && !std::filesystem::is_directory(runs_dir)) {
     error_line("--runs-dir " + runs_dir + ": not a directory");
     return kExitUsage;

@@ -170,10 +170,11 @@ class PyController {
 
 // The sweep's CSV text (header and rows, as knee_sweep writes them) and the failed count.
 py::tuple run_sweep(const std::string& config_path, const std::string& sweep_path, unsigned jobs,
-                    std::uint64_t shard_index, std::uint64_t shard_count, const py::dict& overrides_dict) {
+                    std::uint64_t shard_index, std::uint64_t shard_count, const py::dict& overrides_dict,
+                    const std::string& integrator, bool batched) {
   if (shard_count == 0 || shard_index >= shard_count)
     throw py::value_error("shard: expected (i, N) with 0 <= i < N");
-  const std::vector<kneectl::Override> overrides = overrides_of(overrides_dict);
+  const std::vector<kneectl::Override> overrides = kneectl::with_sweep_integrator(integrator, overrides_of(overrides_dict));
   std::string text;
   std::uint64_t failed = 0;
   {
@@ -184,6 +185,7 @@ py::tuple run_sweep(const std::string& config_path, const std::string& sweep_pat
     options.jobs = jobs == 0 ? 1 : jobs;
     options.shard_index = shard_index;
     options.shard_count = shard_count;
+    options.batched = batched;
     text = kneectl::sweep_csv_header(spec) + "\n";
     failed = kneectl::run_sweep(base, spec, options, [&text](const std::string& row) { text += row; });
   }
@@ -244,6 +246,7 @@ PYBIND11_MODULE(_kneectl, m) {
       .def_property_readonly("fault", &PyController::fault);
   m.def("run_sweep", &run_sweep, py::arg("config_path"), py::arg("sweep_path"), py::arg("jobs") = 1,
         py::arg("shard_index") = 0, py::arg("shard_count") = 1, py::arg("overrides") = py::dict(),
+        py::arg("integrator") = kneectl::kSweepDefaultIntegrator, py::arg("batched") = true,
         "Run a sweep as knee_sweep does; returns (csv_text, failed_count)");
 #if defined(KNEECTL_HAVE_FIT)
   m.def("run_fit", &run_fit, py::arg("config_path"), py::arg("trials"), py::arg("keys"),

@@ -116,6 +116,18 @@ target_link_libraries(kneectl_sim PUBLIC kneectl::core PRIVATE yaml-cpp kneectl_
 # The run pipeline (sim/run_scenario.cpp) picks RK4 or CVODE, so the sim library
 # carries the CVODE stepper; config/text_format.cpp: number text and file reading.
 target_sources(kneectl_sim PRIVATE sim/run_scenario.cpp config/text_format.cpp)
+# The batched simulator (issue 23, docs/performance.md): xsimd kernels for the
+# x86-64 baseline (SSE2) and, on x86-64, AVX2 picked at run time. The AVX2 file
+# alone gets -mavx2 (no FMA: the lanes round as the baseline's).
+find_package(xsimd 8 REQUIRED)
+target_sources(kneectl_sim PRIVATE sim/batch_runner.cpp sim/batch_dispatch.cpp sim/batch_kernel_sse2.cpp)
+# Its headers only: Debian's xsimd target also names xtl, which nothing here uses.
+target_include_directories(kneectl_sim SYSTEM PRIVATE $<TARGET_PROPERTY:xsimd,INTERFACE_INCLUDE_DIRECTORIES>)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  target_sources(kneectl_sim PRIVATE sim/batch_kernel_avx2.cpp)
+  set_source_files_properties(sim/batch_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+  target_compile_definitions(kneectl_sim PRIVATE KNEECTL_HAVE_AVX2_KERNEL=1)
+endif()
 target_link_libraries(kneectl_sim PUBLIC kneectl_cvode)
 target_compile_definitions(kneectl_sim PRIVATE KNEECTL_HAVE_CVODE=1)
 

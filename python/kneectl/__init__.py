@@ -45,9 +45,13 @@ def fit(config, trials, fit, validate=()):
 _TEXT_COLUMNS = ("status", "reason")
 
 
-def sweep(config_path, sweep_path, jobs=1, shard=(0, 1), overrides=None):
-    """Runs every scenario of sweep_path on config_path; returns its columns."""
-    text, failed = run_sweep(str(config_path), str(sweep_path), jobs, shard[0], shard[1], dict(overrides or {}))
+def sweep(config_path, sweep_path, jobs=1, shard=(0, 1), overrides=None, integrator="rk4-adaptive", batched=True):
+    """Runs every scenario of sweep_path on config_path; returns its columns.
+
+    integrator: simulation.integrator of every scenario ("base": the base
+    file's); batched: the batched simulator (the same rows as one at a time)."""
+    text, failed = run_sweep(str(config_path), str(sweep_path), jobs, shard[0], shard[1], dict(overrides or {}),
+                             integrator, batched)
     rows = list(csv.reader(io.StringIO(text)))
     header, body = rows[0], rows[1:]
     out = {"failed": failed, "csv": text}

@@ -26,7 +26,8 @@ constexpr double kMaxSubsteps = 1'000'000;
 // simulation.cvode.max_steps: CVODE's internal-step budget per tick (a C long).
 constexpr double kMaxCvodeSteps = 1'000'000'000;
 
-constexpr Option kIntegrators[] = {{"rk4", Integrator::rk4}, {"cvode", Integrator::cvode}};
+constexpr Option kIntegrators[] = {{"rk4", Integrator::rk4}, {"cvode", Integrator::cvode},
+                                   {"rk4-adaptive", Integrator::rk4_adaptive}};
 constexpr Option kTransfers[] = {{"hold", TransferPolicy::hold}, {"reset", TransferPolicy::reset}};
 constexpr Option kFatigueSources[] = {{"observer", FatigueSource::observer}, {"plant", FatigueSource::plant},
                                       {"estimator", FatigueSource::estimator}};

@@ -8,6 +8,7 @@ const char* to_string(Integrator integrator) noexcept {
   switch (integrator) {
     case Integrator::rk4: return "rk4";
     case Integrator::cvode: return "cvode";
+    case Integrator::rk4_adaptive: return "rk4-adaptive";
   }
   return "?";
 }

@@ -19,6 +19,10 @@ namespace kneectl {
 enum class Integrator : std::uint8_t {
   rk4,    // fixed-step classic RK4, simulation.substeps per tick
   cvode,  // SUNDIALS CVODE, re-initialised at every tick
+  // RK4 with error-controlled substeps per tick and per scenario, run by the
+  // batched simulator (src/sim/batch_runner.hpp, docs/performance.md); the
+  // sweeps' default.
+  rk4_adaptive,
 };
 
 [[nodiscard]] const char* to_string(Integrator integrator) noexcept;

@@ -1,5 +1,7 @@
 #include "sim/run_scenario.hpp"
 
+#include "sim/batch_runner.hpp"
+
 namespace kneectl {
 
 const char* status_name(RunStatus status) noexcept {
@@ -44,6 +46,9 @@ RunOutcome ScenarioRunner::run(const ClosedLoopConfig<double>& config, const Tic
   }
 #endif
   ran_ = true;
+  // rk4-adaptive runs through the batched simulator, alone in its batch: the
+  // same bits as the scenario's row in any sweep.
+  if (scenario_.integrator == Integrator::rk4_adaptive) return run_batched_one(scenario_, config, sink);
   Rk4Stepper<double> rk4{config.substeps};
   out.result = with_fault_path(scenario_, [&](auto& path) { return loop.run(rk4, sink, path); });
   return out;

@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "sim/batch_runner.hpp"
 #include "sim/csv_writer.hpp"
 #include "sim/run_metrics.hpp"
 #include "sim/run_scenario.hpp"
@@ -441,84 +442,168 @@ std::string sweep_csv_header(const SweepSpec& spec) {
   return out + "," + metric_columns();
 }
 
+namespace {
+
+// One scenario of a sweep in three parts, so that the batched simulator can
+// interleave many: the constructor draws, loads and opens the run's CSV (or
+// has the row of a scenario that cannot run: done()), record() takes each
+// tick, finish() writes the row.
+class SweepRun {
+ public:
+  SweepRun(const SweepBase& base, const SweepSpec& spec, std::uint64_t index, const std::string& runs_dir)
+      : d_(draw_scenario(spec, index)), runs_dir_(runs_dir) {
+    if (!d_.failure.empty()) {
+      stop(failed_row(d_, "draw_failed", d_.failure));
+      return;
+    }
+    try {
+      std::vector<Override> overrides = base.overrides;
+      overrides.insert(overrides.end(), d_.values.begin(), d_.values.end());
+      scenario_.emplace(load_scenario_text(base.text, base.path, overrides));
+      metrics_.emplace(MetricsOptions{scenario_->reference_settled_s(), 30.0});
+      if (!runs_dir.empty()) {
+        const std::string path = runs_dir + "/scenario_" + std::to_string(index) + ".csv";
+        file_ = std::fopen(path.c_str(), "w");
+        if (file_ == nullptr) {
+          stop(failed_row(d_, "error", "cannot write " + path));
+          return;
+        }
+        csv_.emplace(file_);
+        csv_->write_header();
+      }
+      if (scenario_->integrator == Integrator::cvode && !cvode_built()) {
+        close();
+        stop(failed_row(d_, "error", "the cvode integrator is not built into this program"));
+      }
+    } catch (const ConfigError& e) {
+      stop(failed_row(d_, "invalid", e.what()));
+    } catch (const std::exception& e) {
+      stop(failed_row(d_, "error", e.what()));
+    }
+  }
+  SweepRun(const SweepRun&) = delete;
+  SweepRun& operator=(const SweepRun&) = delete;
+  ~SweepRun() { close(); }
+
+  [[nodiscard]] bool done() const noexcept { return done_; }
+  [[nodiscard]] const Scenario& scenario() const noexcept { return *scenario_; }
+  ScenarioOutcome take() { return std::move(out_); }
+
+  void record(const TickRecord<double>& record) {
+    const CsvRow row = make_csv_row(record);
+    if (csv_) csv_->write_row(row);
+    metrics_->add(row, record.tick, (record.command.status & status::mode_changed) != 0);
+    if (watch_.fault == 0 && row.fault != 0) {
+      watch_.fault = row.fault;
+      watch_.fault_t_s = row.t_s;
+    }
+  }
+
+  ScenarioOutcome finish(const RunOutcome& outcome) {
+    try {
+      const RunResult& result = outcome.result;
+      const std::string& integrator_failure = outcome.integrator_failure;
+      if (csv_) {
+        const bool written = csv_->flush();
+        csv_.reset();
+        const bool closed = std::fclose(file_) == 0;
+        file_ = nullptr;
+        if (!closed || !written) return failed(failed_row(d_, "error", "cannot write the run's CSV to " + runs_dir_));
+      }
+      const RunSummary s = metrics_->summary();
+      std::string status = "completed";
+      std::string reason;
+      const double rate = scenario_->rate_hz;
+      if (result.status == RunStatus::non_finite_state) {
+        status = "non_finite_state";
+        reason = "the plant state is not finite at t = " + shortest_text(static_cast<double>(result.failed_tick) / rate) + " s";
+      } else if (result.status == RunStatus::integrator_failed) {
+        status = "integrator_failed";
+        reason = "the integrator could not reach t = " + shortest_text(static_cast<double>(result.failed_tick) / rate) +
+                 " s" + (integrator_failure.empty() ? "" : ": " + integrator_failure);
+      } else if (watch_.fault != 0) {
+        status = "fault";
+        reason = "safety fault " + std::to_string(watch_.fault) + " latched at t = " + shortest_text(watch_.fault_t_s) +
+                 " s (docs/safety.md)";
+      }
+      out_.ok = status == "completed";
+      out_.row = row_prefix(d_) + "," + status + "," + csv_cell(reason);
+      for (const SummaryFigure& f : sweep_figures()) out_.row += "," + figure_text(f, s, "");
+      out_.row += "," + std::to_string(s.switches.size()) + "," +
+                  (s.switches.empty() ? "" : shortest_text(s.switches[0].t_s)) + "," + std::to_string(watch_.fault) +
+                  "," + metric(watch_.fault_t_s) + "\n";
+    } catch (const std::exception& e) {
+      out_.ok = false;
+      out_.row = failed_row(d_, "error", e.what());
+    }
+    return take();
+  }
+
+ private:
+  void stop(std::string row) {
+    done_ = true;
+    out_.ok = false;
+    out_.row = std::move(row);
+  }
+  ScenarioOutcome failed(std::string row) {
+    stop(std::move(row));
+    return take();
+  }
+  void close() noexcept {
+    csv_.reset();
+    if (file_ != nullptr) std::fclose(file_);
+    file_ = nullptr;
+  }
+
+  ScenarioDraw d_;
+  std::string runs_dir_;
+  std::optional<Scenario> scenario_;
+  std::optional<RunMetrics> metrics_;
+  FaultWatch watch_;
+  std::FILE* file_ = nullptr;
+  std::optional<CsvWriter> csv_;
+  ScenarioOutcome out_;
+  bool done_ = false;
+};
+
+// A sweep scenario in a lane of the batched simulator.
+class SweepJob final : public BatchJob {
+ public:
+  using Deposit = std::function<void(std::uint64_t, ScenarioOutcome)>;
+  SweepJob(std::uint64_t k, std::unique_ptr<SweepRun> run, const Deposit& deposit)
+      : k_(k), run_(std::move(run)), deposit_(deposit) {}
+  const Scenario& scenario() const noexcept override { return run_->scenario(); }
+  void record(const TickRecord<double>& record) override { run_->record(record); }
+  void finish(const RunOutcome& outcome, double /*torque_evaluations*/) override {
+    deposit_(k_, run_->finish(outcome));
+  }
+
+ private:
+  std::uint64_t k_;
+  std::unique_ptr<SweepRun> run_;
+  const Deposit& deposit_;
+};
+
+}  // namespace
+
 ScenarioOutcome run_sweep_scenario(const SweepBase& base, const SweepSpec& spec, std::uint64_t index,
                                    const std::string& runs_dir) {
-  ScenarioOutcome out;
-  out.ok = false;
-  const ScenarioDraw d = draw_scenario(spec, index);
-  if (!d.failure.empty()) {
-    out.row = failed_row(d, "draw_failed", d.failure);
-    return out;
-  }
+  SweepRun run(base, spec, index, runs_dir);
+  if (run.done()) return run.take();
   try {
-    std::vector<Override> overrides = base.overrides;
-    overrides.insert(overrides.end(), d.values.begin(), d.values.end());
-    const Scenario scenario = load_scenario_text(base.text, base.path, overrides);
-    RunMetrics metrics({scenario.reference_settled_s(), 30.0});
-    FaultWatch watch;
-    std::FILE* file = nullptr;
-    std::optional<CsvWriter> csv;
-    if (!runs_dir.empty()) {
-      const std::string path = runs_dir + "/scenario_" + std::to_string(index) + ".csv";
-      file = std::fopen(path.c_str(), "w");
-      if (file == nullptr) {
-        out.row = failed_row(d, "error", "cannot write " + path);
-        return out;
-      }
-      csv.emplace(file);
-      csv->write_header();
-    }
-    if (scenario.integrator == Integrator::cvode && !cvode_built()) {
-      if (file != nullptr) std::fclose(file);
-      out.row = failed_row(d, "error", "the cvode integrator is not built into this program");
-      return out;
-    }
-    const RunOutcome outcome = run_scenario(scenario, [&](const TickRecord<double>& record) {
-      const CsvRow row = make_csv_row(record);
-      if (csv) csv->write_row(row);
-      metrics.add(row, record.tick, (record.command.status & status::mode_changed) != 0);
-      if (watch.fault == 0 && row.fault != 0) {
-        watch.fault = row.fault;
-        watch.fault_t_s = row.t_s;
-      }
-    });
-    const RunResult& result = outcome.result;
-    const std::string& integrator_failure = outcome.integrator_failure;
-    if (csv) {
-      const bool written = csv->flush();
-      csv.reset();
-      if (std::fclose(file) != 0 || !written) {
-        out.row = failed_row(d, "error", "cannot write the run's CSV to " + runs_dir);
-        return out;
-      }
-    }
-    const RunSummary s = metrics.summary();
-    std::string status = "completed";
-    std::string reason;
-    const double rate = scenario.rate_hz;
-    if (result.status == RunStatus::non_finite_state) {
-      status = "non_finite_state";
-      reason = "the plant state is not finite at t = " + shortest_text(static_cast<double>(result.failed_tick) / rate) + " s";
-    } else if (result.status == RunStatus::integrator_failed) {
-      status = "integrator_failed";
-      reason = "the integrator could not reach t = " + shortest_text(static_cast<double>(result.failed_tick) / rate) +
-               " s" + (integrator_failure.empty() ? "" : ": " + integrator_failure);
-    } else if (watch.fault != 0) {
-      status = "fault";
-      reason = "safety fault " + std::to_string(watch.fault) + " latched at t = " + shortest_text(watch.fault_t_s) +
-               " s (docs/safety.md)";
-    }
-    out.ok = status == "completed";
-    out.row = row_prefix(d) + "," + status + "," + csv_cell(reason);
-    for (const SummaryFigure& f : sweep_figures()) out.row += "," + figure_text(f, s, "");
-    out.row += "," + std::to_string(s.switches.size()) + "," +
-               (s.switches.empty() ? "" : shortest_text(s.switches[0].t_s)) + "," + std::to_string(watch.fault) + "," +
-               metric(watch.fault_t_s) + "\n";
+    const RunOutcome outcome = run_scenario(run.scenario(), [&run](const TickRecord<double>& r) { run.record(r); });
+    return run.finish(outcome);
   } catch (const ConfigError& e) {
-    out.row = failed_row(d, "invalid", e.what());
+    return ScenarioOutcome{failed_row(draw_scenario(spec, index), "invalid", e.what()), false};
   } catch (const std::exception& e) {
-    out.row = failed_row(d, "error", e.what());
+    return ScenarioOutcome{failed_row(draw_scenario(spec, index), "error", e.what()), false};
   }
+}
+
+std::vector<Override> with_sweep_integrator(const std::string& integrator, const std::vector<Override>& overrides) {
+  std::vector<Override> out;
+  if (integrator != "base") out.push_back({"simulation.integrator", integrator});
+  out.insert(out.end(), overrides.begin(), overrides.end());
   return out;
 }
 
@@ -538,23 +623,49 @@ std::uint64_t run_sweep(const SweepBase& base, const SweepSpec& spec, const Swee
   std::mutex m;
   std::condition_variable cv;
   std::uint64_t finished = 0;
-  const auto work = [&] {
-    for (std::uint64_t k = next++; k < total; k = next++) {
-      ScenarioOutcome o =
-          run_sweep_scenario(base, spec, options.shard_index + k * options.shard_count, options.runs_dir);
-      {
-        const std::lock_guard<std::mutex> lock(m);
-        done[k] = std::move(o);
-        ++finished;
-      }
-      cv.notify_one();
+  const SweepJob::Deposit deposit = [&](std::uint64_t k, ScenarioOutcome o) {
+    {
+      const std::lock_guard<std::mutex> lock(m);
+      done[k] = std::move(o);
+      ++finished;
     }
+    cv.notify_one();
+  };
+  const auto index_of = [&options](std::uint64_t k) { return options.shard_index + k * options.shard_count; };
+  // One scenario at a time (options.batched off, or a scenario on another
+  // integrator than rk4-adaptive).
+  const auto work = [&] {
+    for (std::uint64_t k = next++; k < total; k = next++)
+      deposit(k, run_sweep_scenario(base, spec, index_of(k), options.runs_dir));
+  };
+  // The batched simulator on this thread: its lanes take the next scenarios
+  // as they free up; the rest run one at a time in between.
+  const auto work_batched = [&] {
+    run_batched([&]() -> std::unique_ptr<BatchJob> {
+      for (std::uint64_t k = next++; k < total; k = next++) {
+        auto run = std::make_unique<SweepRun>(base, spec, index_of(k), options.runs_dir);
+        if (run->done()) {
+          deposit(k, run->take());
+        } else if (run->scenario().integrator != Integrator::rk4_adaptive) {
+          run.reset();
+          deposit(k, run_sweep_scenario(base, spec, index_of(k), options.runs_dir));
+        } else {
+          return std::make_unique<SweepJob>(k, std::move(run), deposit);
+        }
+      }
+      return nullptr;
+    }, options.lanes);
   };
   // The workers run the scenarios; the caller's thread only writes rows in
   // order and reports progress (so it does both while the sweep runs, also
   // with one job).
   std::vector<std::thread> threads;
-  for (unsigned i = 0; i < jobs; ++i) threads.emplace_back(work);
+  for (unsigned i = 0; i < jobs; ++i) {
+    if (options.batched)
+      threads.emplace_back(work_batched);
+    else
+      threads.emplace_back(work);
+  }
   std::uint64_t failed = 0;
   std::uint64_t emitted = 0;
   auto last_progress = std::chrono::steady_clock::now();

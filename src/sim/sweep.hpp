@@ -102,7 +102,20 @@ struct SweepOptions {
   std::uint64_t shard_index = 0;  // this shard takes the indices ≡ shard_index (mod shard_count)
   std::uint64_t shard_count = 1;
   std::string runs_dir;
+  // The batched simulator (batch_runner.hpp) for rk4-adaptive scenarios, each
+  // job thread with its own lanes; off: one scenario at a time (the same rows).
+  bool batched = true;
+  std::size_t lanes = 0;  // per job thread; 0: the SIMD kernel's width
 };
+
+// The integrator a sweep runs unless told otherwise (knee_sweep --integrator,
+// kneectl.sweep(integrator=)): error-controlled RK4, within 1e-6 rad of CVODE
+// on θ (docs/performance.md). "base" keeps the base file's simulation.integrator.
+inline constexpr const char* kSweepDefaultIntegrator = "rk4-adaptive";
+// `overrides` with simulation.integrator = `integrator` in front (nothing for
+// "base"), so that a --set simulation.integrator still has the last word.
+[[nodiscard]] std::vector<Override> with_sweep_integrator(const std::string& integrator,
+                                                          const std::vector<Override>& overrides);
 
 // The indices of one shard, in order.
 [[nodiscard]] std::uint64_t shard_size(const SweepSpec& spec, const SweepOptions& options) noexcept;

@@ -47,6 +47,20 @@ target_compile_definitions(knee_sweep_cli_tests PRIVATE
   KNEE_SIM_PATH="$<TARGET_FILE:knee_sim>"
   KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   CLI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work_sweep")
+# The batched simulator and rk4-adaptive (issue 23): lane independence, row
+# identity, and every scenario within 1e-6 rad of CVODE.
+kneectl_add_gtest(batch_sim_tests batch_sim_test.cpp)
+target_link_libraries(batch_sim_tests PRIVATE kneectl::sweep)
+target_compile_definitions(batch_sim_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# No inline function compiled with AVX2 may be chosen by the linker for
+# SSE2-only callers: the AVX2 kernel's object exports only avx2 instantiations.
+find_program(KNEECTL_NM NAMES nm)
+if(KNEECTL_NM AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  add_test(NAME batch_avx2_symbols
+    COMMAND ${CMAKE_COMMAND} -DNM=${KNEECTL_NM} "-DOBJECTS=$<TARGET_OBJECTS:kneectl_sim>"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/batch_avx2_symbols.cmake)
+endif()
+
 add_test(NAME slurm_sweep_merge
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_sweep_test.sh $<TARGET_FILE:knee_sweep> ${PROJECT_SOURCE_DIR}
     ${CMAKE_CURRENT_BINARY_DIR}/slurm_sweep)

@@ -106,9 +106,13 @@ TEST(KneeSweep, JobsDoNotChangeAByte) {
   EXPECT_EQ(one.out, three.out);
 }
 
-TEST(KneeSweep, ARowIsKneeSimWithTheRowsValues) {
+// The sweep's integrator (rk4-adaptive by default; "base": the base file's,
+// rk4 with 10 substeps) against knee_sim with the same one.
+void expect_row_is_knee_sim(const std::vector<std::string>& sweep_integrator, const std::string& sim_integrator) {
   const std::string sweep = write_file("cohort_row.yaml", kCohort);
-  const ProcessResult r = knee_sweep({"--config", kPaper, "--sweep", sweep, "--set", kShortRun});
+  std::vector<std::string> args{"--config", kPaper, "--sweep", sweep, "--set", kShortRun};
+  args.insert(args.end(), sweep_integrator.begin(), sweep_integrator.end());
+  const ProcessResult r = knee_sweep(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::vector<std::string> lines = lines_of(r.out);
   ASSERT_GE(lines.size(), 8u);
@@ -116,7 +120,7 @@ TEST(KneeSweep, ARowIsKneeSimWithTheRowsValues) {
   const std::vector<std::string> row = cells_of(lines[7]);  // index 6: the second grid point
   const char* keys[] = {"plant.muscle.fatigue_tau_s", "plant.muscle.c0", "plant.muscle.recovery_tau_s",
                         "controller.scheduler.fatigue_threshold"};
-  std::vector<std::string> argv{kKneeSim, "--config", kPaper, "--set", kShortRun};
+  std::vector<std::string> argv{kKneeSim, "--config", kPaper, "--set", kShortRun, "--integrator", sim_integrator};
   for (const char* k : keys) {
     argv.push_back("--set");
     argv.push_back(std::string(k) + "=" + row.at(column(header, k)));
@@ -141,6 +145,14 @@ TEST(KneeSweep, ARowIsKneeSimWithTheRowsValues) {
   EXPECT_EQ(row.at(column(header, "status")), "completed");
 }
 
+TEST(KneeSweep, ARowIsKneeSimWithTheRowsValues) { expect_row_is_knee_sim({}, "rk4-adaptive"); }
+TEST(KneeSweep, ARowIsKneeSimWithTheRowsValuesOnTheBasesIntegrator) {
+  expect_row_is_knee_sim({"--integrator", "base"}, "rk4");
+}
+TEST(KneeSweep, ARowIsKneeSimWithTheRowsValuesOneScenarioAtATime) {
+  expect_row_is_knee_sim({"--scalar"}, "rk4-adaptive");
+}
+
 TEST(KneeSweep, RunsDirHoldsEachScenariosKneeSimCsv) {
   const std::string sweep =
       write_file("runs_dir.yaml", "parameters:\n  controller.fes_pid.kp: {grid: [1.87, 2.5]}\n");
@@ -149,8 +161,9 @@ TEST(KneeSweep, RunsDirHoldsEachScenariosKneeSimCsv) {
   fs::create_directories(dir);
   const ProcessResult r = knee_sweep({"--config", kPaper, "--sweep", sweep, "--set", kShortRun, "--runs-dir", dir.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // Every tick of the batched run is knee_sim's with the sweep's default integrator.
   const ProcessResult sim = run_process({kKneeSim, "--config", kPaper, "--set", kShortRun, "--set",
-                                         "controller.fes_pid.kp=2.5"}, kKillAfterS);
+                                         "controller.fes_pid.kp=2.5", "--integrator", "rk4-adaptive"}, kKillAfterS);
   ASSERT_EQ(sim.exit_code, 0) << sim.err;
   std::ifstream in(dir / "scenario_1.csv", std::ios::binary);
   const std::string csv((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

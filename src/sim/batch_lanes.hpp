@@ -1,0 +1,92 @@
+// The batched simulator's plant side (issue 23): the plant state, inputs and
+// parameters of up to kMaxLanes scenarios in structure-of-arrays form, and
+// the kernels that advance all lanes over one tick with error-controlled RK4
+// substeps. Every lane's arithmetic is its own (element-wise SIMD, per-lane
+// masks and per-lane substep counts), so a lane's result does not depend on
+// its neighbours, its position or the kernel's width. The controllers stay
+// scalar, one per lane (batch_runner.hpp). Not real-time code.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace kneectl::batch {
+
+inline constexpr std::size_t kMaxLanes = 8;
+
+// The error control (docs/performance.md, "rk4-adaptive"): each RK4 substep
+// of size h carries the embedded third-order estimate of its local error,
+// e = h/6 (k4 − k5), k5 = f(x_{n+1}) (the classic RK4 stages with the
+// weights (1/6, 1/3, 1/3, 0, 1/6): third order, shown in the doc). A tick is
+// accepted when every substep's e is within these absolute tolerances on
+// every state; else the lane redoes the tick with twice the substeps. After
+// an accepted tick whose largest scaled error is below 1/32 (so half the
+// substeps would still pass, the estimate growing as h^4), the next tick
+// tries half. Substeps are powers of two in [1, kMaxAdaptiveSubsteps]; at
+// the cap a tick is accepted as it is (a non-finite state then stops the run).
+inline constexpr double kTolTheta_rad = 1e-10;
+inline constexpr double kTolOmega_rad_s = 1e-9;
+inline constexpr double kTolActivation = 1e-10;
+inline constexpr double kTolFatigueDeficit = 1e-10;
+inline constexpr double kMaxAdaptiveSubsteps = 64.0;
+
+// Lane i of every array belongs to one scenario. The runner fills the
+// parameters and the state when a scenario enters a lane, the inputs every
+// tick; the kernels keep the torques at the current state and the substeps.
+struct PlantLanes {
+  // state x = [θ, ω, α, δ]
+  alignas(64) double theta_rad[kMaxLanes]{};
+  alignas(64) double omega_rad_s[kMaxLanes]{};
+  alignas(64) double activation[kMaxLanes]{};
+  alignas(64) double fatigue_deficit[kMaxLanes]{};
+  // inputs held over the tick
+  alignas(64) double motor_torque_Nm[kMaxLanes]{};
+  alignas(64) double u_fes[kMaxLanes]{};
+  // eqs 1–3 at the current state (set by prime() and advance())
+  alignas(64) double gravity_Nm[kMaxLanes]{};
+  alignas(64) double passive_Nm[kMaxLanes]{};
+  alignas(64) double fes_Nm[kMaxLanes]{};
+  // the adaptive state and the work done
+  alignas(64) double substeps[kMaxLanes]{};       // of the next tick (a power of two)
+  alignas(64) double torque_evaluations[kMaxLanes]{};  // eqs 1–3 evaluations (sin + 2 exp each) since the lane was filled
+  alignas(64) double dt_s[kMaxLanes]{};
+  // 1: advance() integrates this lane; 0: it leaves the lane as it is
+  alignas(64) double active[kMaxLanes]{};
+  // parameters (PlantParams and what KneePlant derives from them)
+  alignas(64) double theta_eq_rad[kMaxLanes]{};
+  alignas(64) double max_gravity_Nm[kMaxLanes]{};
+  alignas(64) double inv_inertia_per_kgm2[kMaxLanes]{};
+  alignas(64) double phi0_rad[kMaxLanes]{};
+  alignas(64) double d1[kMaxLanes]{};
+  alignas(64) double d2[kMaxLanes]{};
+  alignas(64) double d3[kMaxLanes]{};
+  alignas(64) double d4[kMaxLanes]{};
+  alignas(64) double d5[kMaxLanes]{};
+  alignas(64) double d6[kMaxLanes]{};
+  alignas(64) double c0[kMaxLanes]{};
+  alignas(64) double c1[kMaxLanes]{};
+  alignas(64) double c2[kMaxLanes]{};
+  alignas(64) double c3[kMaxLanes]{};
+  alignas(64) double inv_activation_tau_per_s[kMaxLanes]{};
+  alignas(64) double inv_fatigue_tau_per_s[kMaxLanes]{};
+  alignas(64) double inv_recovery_tau_per_s[kMaxLanes]{};
+  alignas(64) double one_minus_mu_min[kMaxLanes]{};
+};
+
+// One instruction set's kernels over the first `width` lanes.
+struct PlantKernel {
+  const char* name;   // "sse2", "avx2"
+  std::size_t width;  // lanes per call
+  void (*prime)(PlantLanes&) noexcept;    // torques at the current state, every lane
+  void (*advance)(PlantLanes&) noexcept;  // one tick of the active lanes
+};
+
+// The kernels built into this program: the x86-64 baseline (SSE2, 2 lanes),
+// always; AVX2 (4 lanes) when this build compiled it in.
+[[nodiscard]] const PlantKernel& sse2_kernel() noexcept;
+[[nodiscard]] const PlantKernel* avx2_kernel() noexcept;  // nullptr when not built in
+// The kernel used by default: AVX2 when built and the CPU has it, else SSE2.
+// KNEECTL_SIMD=sse2 in the environment forces the baseline.
+[[nodiscard]] const PlantKernel& default_kernel() noexcept;
+
+}  // namespace kneectl::batch
