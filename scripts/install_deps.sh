@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(
   build-essential clang cmake ninja-build pkg-config
   dpkg-dev file
-  libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libnlopt-cxx-dev libceres-dev
+  libeigen3-dev libxsimd-dev libsundials-dev libyaml-cpp-dev libcli11-dev libnlopt-cxx-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   valgrind hyperfine
   python3 python3-dev pybind11-dev python3-numpy python3-scipy python3-matplotlib python3-yaml
