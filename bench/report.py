@@ -233,6 +233,32 @@ if all(x for _, x in obs_rows):
     for n, x in obs_rows:
         print(f"| {n} | {fmt_t(x['real_s'])} | {fmt_t(x['cpu_s'])} |")
 
+# Sweeps (issue 23): kneectl_bench_sweep's medians; items are scenarios, its
+# CPU time the process's (the sweep runs on a worker thread).
+sweep_bench = load_gbench("sweep")[0]
+sweep_rows = [
+    ("BM_SweepScenario/10", "one sweep scenario, rk4 x 10 (load, run, metrics, row)"),
+    ("BM_SweepScenario/2", "one sweep scenario, rk4 x 2 (the old opt-in)"),
+    ("BM_PaperBase/0/process_time", "paper base, rk4 x 10, scalar"),
+    ("BM_PaperBase/1/process_time", "paper base, rk4-adaptive, alone in its batch (knee_sim)"),
+    ("BM_PaperBase/2/process_time", "paper base, rk4-adaptive, batched"),
+    ("BM_Cohort300/0/iterations:1/process_time", "300-patient cohort, rk4 x 10, one at a time (main's default)"),
+    ("BM_Cohort300/1/iterations:1/process_time", "300-patient cohort, rk4-adaptive, one at a time (--scalar)"),
+    ("BM_Cohort300/2/iterations:1/process_time", "300-patient cohort, rk4-adaptive, batched (the default)"),
+]
+if any(n in sweep_bench for n, _ in sweep_rows):
+    print("\n## Sweeps\n")
+    print("`kneectl_bench_sweep` (docs/performance.md, \"Sweeps\"): scenarios per second of process CPU, --jobs 1.\n")
+    print("| what | scenarios per core-second | CPU per scenario | eqs 1–3 evaluations per scenario |")
+    print("|---|---|---|---|")
+    for n, label in sweep_rows:
+        x = sweep_bench.get(n)
+        if not x or not x["items_per_s"]:
+            continue
+        evals = x["counters"].get("torque_evals")
+        print(f"| {label} | {x['items_per_s']:,.0f} | {fmt_t(1.0 / x['items_per_s'])} | "
+              f"{f'{evals:,.0f}' if evals else '–'} |")
+
 print("\n## Targets\n")
 print("| target | measured | verdict |")
 print("|---|---|---|")
