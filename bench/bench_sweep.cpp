@@ -124,7 +124,7 @@ void BM_Cohort300(benchmark::State& state) {
     failed += kneectl::run_sweep(base, spec, options, [](const std::string& row) { benchmark::DoNotOptimize(row.data()); });
   }
   if (failed != 0) state.SkipWithError("a scenario failed");
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * spec.scenario_count()));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(spec.scenario_count()));
   state.SetLabel(mode == 0 ? "rk4x10, one at a time" : mode == 1 ? "rk4-adaptive, one at a time"
                                                                   : "rk4-adaptive, batched");
 }

@@ -123,7 +123,12 @@ find_package(xsimd 8 REQUIRED)
 target_sources(kneectl_sim PRIVATE sim/batch_runner.cpp sim/batch_dispatch.cpp sim/batch_kernel_sse2.cpp)
 # Its headers only: Debian's xsimd target also names xtl, which nothing here uses.
 target_include_directories(kneectl_sim SYSTEM PRIVATE $<TARGET_PROPERTY:xsimd,INTERFACE_INCLUDE_DIRECTORIES>)
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+# Optimised builds only: unoptimised, the compiler emits xsimd's scalar
+# helpers out of line, and AVX2 copies of those could stand in for the
+# baseline's (tests/cli/batch_avx2_symbols.cmake checks the object).
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _kneectl_build_type)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64" AND _kneectl_build_type MATCHES "^(RELEASE|RELWITHDEBINFO|MINSIZEREL)$")
+  set_property(GLOBAL PROPERTY KNEECTL_AVX2_KERNEL ON)
   target_sources(kneectl_sim PRIVATE sim/batch_kernel_avx2.cpp)
   set_source_files_properties(sim/batch_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
   target_compile_definitions(kneectl_sim PRIVATE KNEECTL_HAVE_AVX2_KERNEL=1)

@@ -1,7 +1,8 @@
 // The AVX2 kernel (four double lanes), compiled with -mavx2 and without FMA
 // (no -mfma, and -ffp-contract=off), so each lane rounds exactly as in the
 // SSE2 kernel: tests/core/batch_sim_test.cpp checks the two bit for bit.
-// Only called after a run-time check of the CPU (batch_dispatch.cpp).
+// Only called after a run-time check of the CPU (batch_dispatch.cpp); built
+// in optimised builds only (src/CMakeLists.txt).
 //
 // The file uses no Eigen type; Eigen (through plant.hpp) is configured as in
 // the baseline files so that nothing it declares differs between the two.

@@ -55,7 +55,8 @@ target_compile_definitions(batch_sim_tests PRIVATE KNEECTL_SOURCE_DIR="${PROJECT
 # No inline function compiled with AVX2 may be chosen by the linker for
 # SSE2-only callers: the AVX2 kernel's object exports only avx2 instantiations.
 find_program(KNEECTL_NM NAMES nm)
-if(KNEECTL_NM AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+get_property(_kneectl_avx2_kernel GLOBAL PROPERTY KNEECTL_AVX2_KERNEL)
+if(KNEECTL_NM AND _kneectl_avx2_kernel)
   add_test(NAME batch_avx2_symbols
     COMMAND ${CMAKE_COMMAND} -DNM=${KNEECTL_NM} "-DOBJECTS=$<TARGET_OBJECTS:kneectl_sim>"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/batch_avx2_symbols.cmake)
