@@ -28,7 +28,8 @@ constexpr double kMaxCvodeSteps = 1'000'000'000;
 // "absent: none" of a slew limit or an integral clamp.
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-constexpr Option kIntegrators[] = {{"rk4", Integrator::rk4}, {"cvode", Integrator::cvode}};
+constexpr Option kIntegrators[] = {{"rk4", Integrator::rk4}, {"cvode", Integrator::cvode},
+                                   {"rk4-adaptive", Integrator::rk4_adaptive}};
 constexpr Option kTransfers[] = {{"hold", TransferPolicy::hold}, {"reset", TransferPolicy::reset}};
 constexpr Option kFatigueSources[] = {{"observer", FatigueSource::observer}, {"plant", FatigueSource::plant},
                                       {"estimator", FatigueSource::estimator}};
