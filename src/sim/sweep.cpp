@@ -489,13 +489,21 @@ class SweepRun {
   [[nodiscard]] const Scenario& scenario() const noexcept { return *scenario_; }
   ScenarioOutcome take() { return std::move(out_); }
 
+  // Records arrive on a worker thread in the batched path, where an
+  // exception would end the process: it is kept and becomes the scenario's
+  // error row in finish(), as run_sweep_scenario makes one in the scalar path.
   void record(const TickRecord<double>& record) {
-    const CsvRow row = make_csv_row(record);
-    if (csv_) csv_->write_row(row);
-    metrics_->add(row, record.tick, (record.command.status & status::mode_changed) != 0);
-    if (watch_.fault == 0 && row.fault != 0) {
-      watch_.fault = row.fault;
-      watch_.fault_t_s = row.t_s;
+    if (!record_error_.empty()) return;
+    try {
+      const CsvRow row = make_csv_row(record);
+      if (csv_) csv_->write_row(row);
+      metrics_->add(row, record.tick, (record.command.status & status::mode_changed) != 0);
+      if (watch_.fault == 0 && row.fault != 0) {
+        watch_.fault = row.fault;
+        watch_.fault_t_s = row.t_s;
+      }
+    } catch (const std::exception& e) {
+      record_error_ = *e.what() != '\0' ? e.what() : "error";
     }
   }
 
@@ -510,6 +518,7 @@ class SweepRun {
         file_ = nullptr;
         if (!closed || !written) return failed(failed_row(d_, "error", "cannot write the run's CSV to " + runs_dir_));
       }
+      if (!record_error_.empty()) return failed(failed_row(d_, "error", record_error_));
       const RunSummary s = metrics_->summary();
       std::string status = "completed";
       std::string reason;
@@ -560,6 +569,7 @@ class SweepRun {
   std::optional<Scenario> scenario_;
   std::optional<RunMetrics> metrics_;
   FaultWatch watch_;
+  std::string record_error_;  // what a record() threw, if it did
   std::FILE* file_ = nullptr;
   std::optional<CsvWriter> csv_;
   ScenarioOutcome out_;

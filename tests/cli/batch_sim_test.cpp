@@ -72,6 +72,12 @@ struct Digest {
     add(r.command.fatigue_estimate);
     add(&r.command.mode, sizeof r.command.mode);
     add(&r.command.status, sizeof r.command.status);
+    add(&r.command.fault, sizeof r.command.fault);
+    add(&r.command.stage, sizeof r.command.stage);
+    add(r.command.reference_rad);
+    add(r.command.error_rad);
+    add(r.command.fatigue_std);
+    add(r.command.disturbance_estimate_Nm);
     add(r.torques.gravity_Nm);
     add(r.torques.passive_Nm);
     add(r.torques.fes_Nm);

@@ -74,6 +74,12 @@ double truth_of(const std::string& key) {
   return NAN;
 }
 
+// The keys the identification protocol does not pin to 1 % (see the 11-key fit).
+bool is_loosely_identified(const std::string& key) {
+  return key == "plant.passive.d1" || key == "plant.muscle.c3" || key == "plant.muscle.recovery_tau_s" ||
+         key == "plant.passive.phi0_rad";
+}
+
 // knee_sim's CSV of `config` with `overrides`, theta_deg plus N(0, noise_deg²).
 std::vector<kneectl::CsvRow> simulate(const std::string& config, const std::vector<Override>& overrides) {
   const kneectl::Scenario s = kneectl::load_scenario(config, overrides);
@@ -295,11 +301,13 @@ TEST_P(ElevenKeyFit, RecoversTheHiddenPatient) {
     if (error <= 0.01 * std::abs(truth)) ++within_1_percent;
     // Every key has moved from the start (5–60 % off) at least halfway to the truth.
     EXPECT_LT(error, 0.5 * std::abs(truth - p.start)) << p.key;
-    // The issue's 1 % wherever the reported 1-sigma makes 1 % a 3-sigma
-    // bound (7 of the 11 keys; not d1, c3, recovery_tau_s and phi0_rad, whose
-    // 1-sigma of 1.6, 0.75, 0.75 and 0.35 % the protocol's 100 s and the
-    // passive knee's range limit: docs/identification.md).
-    if (3 * p.rel_sigma <= 0.01) {
+    // The issue's 1 % on the 7 keys this protocol pins to better than 1/3 %
+    // (1-sigma). Not on d1, c3, recovery_tau_s and phi0_rad, whose 1-sigma of
+    // 1.6, 0.75, 0.75 and 0.35 % the protocol's 100 s and the passive knee's
+    // range limit (docs/identification.md): they are held to 3 sigma above,
+    // and issue 21's 1 % on every key is not met for them. A fixed list, so a
+    // fit that grows less certain cannot exempt itself.
+    if (!is_loosely_identified(p.key)) {
       EXPECT_LE(error, 0.01 * std::abs(truth)) << p.key;
     }
     std::printf("fit %-42s truth %-10g value %-12.8g error %+8.4f %% (%+.2f sigma, rel 1-sigma %.3f %%)\n",
