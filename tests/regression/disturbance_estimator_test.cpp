@@ -21,6 +21,7 @@
 #include "config/config_loader.hpp"
 #include "kneectl/closed_loop.hpp"
 #include "sim/fault_injection.hpp"
+#include "sim/run_scenario.hpp"
 
 namespace kneectl {
 namespace {
@@ -94,14 +95,9 @@ Figures run(const char* config, std::vector<Override> overrides) {
     if (r.command.u_fes > 0.0) stimulated_s += dt_s;
     f.disturbance_end_Nm = r.command.disturbance_estimate_Nm;
   };
-  RunResult result;
-  if (s.has_faults()) {
-    FaultInjector faults(s.faults);
-    Rk4Stepper<double> rk4{s.loop.substeps};
-    result = loop.run(rk4, sink, faults);
-  } else {
-    result = loop.run(sink);
-  }
+  // The fault path as knee_sim takes it (run_scenario.hpp).
+  Rk4Stepper<double> rk4{s.loop.substeps};
+  const RunResult result = with_fault_path(s, [&](auto& path) { return loop.run(rk4, sink, path); });
   EXPECT_EQ(result.status, RunStatus::completed);
   return f;
 }
