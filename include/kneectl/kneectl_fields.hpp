@@ -20,6 +20,14 @@
 #include "kneectl/controller.hpp"
 #include "kneectl/kneectl.h"
 
+// One loop's kneectl_pid_params (the C side names the gains flat).
+#define KNEECTL_PID_PARAMS_FIELDS(X, loop)  \
+  X(loop.kp, loop.gains.kp)                 \
+  X(loop.ki, loop.gains.ki)                 \
+  X(loop.kd, loop.gains.kd)                 \
+  X(loop.output_min, loop.output_min)       \
+  X(loop.output_max, loop.output_max)
+
 #define KNEECTL_PARAMS_FIELDS(X)                                      \
   X(rate_hz, rate_hz)                                                 \
   X(reference.type, reference.type)                                   \
@@ -29,16 +37,8 @@
   X(reference.offset_rad, reference.offset_rad)                       \
   X(reference.amplitude_rad, reference.amplitude_rad)                 \
   X(reference.frequency_hz, reference.frequency_hz)                   \
-  X(motor_pid.kp, motor_pid.gains.kp)                                 \
-  X(motor_pid.ki, motor_pid.gains.ki)                                 \
-  X(motor_pid.kd, motor_pid.gains.kd)                                 \
-  X(motor_pid.output_min, motor_pid.output_min)                       \
-  X(motor_pid.output_max, motor_pid.output_max)                       \
-  X(fes_pid.kp, fes_pid.gains.kp)                                     \
-  X(fes_pid.ki, fes_pid.gains.ki)                                     \
-  X(fes_pid.kd, fes_pid.gains.kd)                                     \
-  X(fes_pid.output_min, fes_pid.output_min)                           \
-  X(fes_pid.output_max, fes_pid.output_max)                           \
+  KNEECTL_PID_PARAMS_FIELDS(X, motor_pid)                            \
+  KNEECTL_PID_PARAMS_FIELDS(X, fes_pid)                              \
   X(transfer, transfer)                                               \
   X(scheduler.type, scheduler.type)                                   \
   X(scheduler.fatigue_threshold, scheduler.fatigue_threshold)         \

@@ -240,6 +240,14 @@ kneectl_error init_controller(kneectl_controller* ctrl, const kneectl_params* pa
   return construct(ctrl, c, held, stimulator);
 }
 
+// What every call on a controller checks first, in this order: a null
+// argument is KNEECTL_ERROR_NULL, storage without a controller
+// KNEECTL_ERROR_NOT_INITIALIZED.
+kneectl_error check_call(const kneectl_controller* ctrl, bool arguments_present) noexcept {
+  if (ctrl == nullptr || !arguments_present) return KNEECTL_ERROR_NULL;
+  return initialized(ctrl) ? KNEECTL_OK : KNEECTL_ERROR_NOT_INITIALIZED;
+}
+
 // What an error return writes into the caller's command: the safe state,
 // 0 mA and 0 N·m, with the latched cause (or invalid_call when none is).
 void write_safe_command(const kneectl_controller* ctrl, kneectl_command* command) noexcept {
@@ -337,15 +345,13 @@ kneectl_error kneectl_init_estimator(kneectl_controller* ctrl, const kneectl_par
 }
 
 kneectl_error kneectl_fatigue_std(const kneectl_controller* ctrl, float* std_dev) {
-  if (ctrl == nullptr || std_dev == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, std_dev != nullptr); e != KNEECTL_OK) return e;
   *std_dev = controller_of(ctrl)->fatigue_std();
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_reset(kneectl_controller* ctrl) {
-  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, true); e != KNEECTL_OK) return e;
   controller_of(ctrl)->reset();  // keeps a latched fault
   return KNEECTL_OK;
 }
@@ -361,40 +367,31 @@ kneectl_error kneectl_power_on_reset(kneectl_controller* ctrl) {
 }
 
 kneectl_error kneectl_tick_sample(kneectl_controller* ctrl, const kneectl_sample* sample, kneectl_command* command) {
-  if (ctrl == nullptr || command == nullptr) {
-    write_safe_command(ctrl, command);
-    return KNEECTL_ERROR_NULL;
-  }
-  if (!initialized(ctrl)) {
-    write_safe_command(ctrl, command);
-    return KNEECTL_ERROR_NOT_INITIALIZED;
-  }
-  if (sample == nullptr) {
+  kneectl_error e = check_call(ctrl, command != nullptr);
+  if (e == KNEECTL_OK && sample == nullptr) {
     // No sample is no measurement: the controller latches, as it would on a NaN.
     controller_of(ctrl)->latch_fault(FaultCause::invalid_call);
+    e = KNEECTL_ERROR_NULL;
+  }
+  if (e != KNEECTL_OK) {
     write_safe_command(ctrl, command);
-    return KNEECTL_ERROR_NULL;
+    return e;
   }
   to_c(controller_of(ctrl)->tick(from_c(*sample)), *command);
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_tick(kneectl_controller* ctrl, float theta_rad, kneectl_command* command) {
-  if (ctrl == nullptr || command == nullptr) {
+  if (const kneectl_error e = check_call(ctrl, command != nullptr); e != KNEECTL_OK) {
     write_safe_command(ctrl, command);
-    return KNEECTL_ERROR_NULL;
-  }
-  if (!initialized(ctrl)) {
-    write_safe_command(ctrl, command);
-    return KNEECTL_ERROR_NOT_INITIALIZED;
+    return e;
   }
   to_c(controller_of(ctrl)->tick(theta_rad), *command);
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_fault(const kneectl_controller* ctrl, uint32_t* cause, uint64_t* tick) {
-  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, true); e != KNEECTL_OK) return e;
   const kneectl::SafetyState<float>& s = controller_of(ctrl)->state().safety;
   if (cause != nullptr) *cause = static_cast<std::uint32_t>(s.fault);
   if (tick != nullptr) *tick = s.faulted() ? s.fault_tick : 0u;
@@ -402,37 +399,32 @@ kneectl_error kneectl_fault(const kneectl_controller* ctrl, uint32_t* cause, uin
 }
 
 kneectl_error kneectl_emergency_stop(kneectl_controller* ctrl) {
-  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, true); e != KNEECTL_OK) return e;
   controller_of(ctrl)->emergency_stop();
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_clear_fault(kneectl_controller* ctrl, const kneectl_sample* sample, uint32_t* blocking_cause) {
-  if (ctrl == nullptr || sample == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, sample != nullptr); e != KNEECTL_OK) return e;
   const FaultCause blocked = controller_of(ctrl)->clear_fault(from_c(*sample));
   if (blocking_cause != nullptr) *blocking_cause = static_cast<std::uint32_t>(blocked);
   return blocked == FaultCause::none ? KNEECTL_OK : KNEECTL_ERROR_CLEAR_REFUSED;
 }
 
 kneectl_error kneectl_fatigue_estimate(const kneectl_controller* ctrl, float* mu) {
-  if (ctrl == nullptr || mu == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, mu != nullptr); e != KNEECTL_OK) return e;
   *mu = controller_of(ctrl)->fatigue_estimate();
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_seed_fatigue_estimate(kneectl_controller* ctrl, float mu, float activation) {
-  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, true); e != KNEECTL_OK) return e;
   return controller_of(ctrl)->seed_fatigue_estimate(mu, activation) ? KNEECTL_OK : KNEECTL_ERROR_OUT_OF_RANGE;
 }
 
 kneectl_error kneectl_stimulation_of(const kneectl_controller* ctrl, const kneectl_command* command,
                                      kneectl_stimulation* pulse) {
-  if (ctrl == nullptr || command == nullptr || pulse == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, command != nullptr && pulse != nullptr); e != KNEECTL_OK) return e;
   const kneectl::BiphasicPulse<float> p = controller_of(ctrl)->config().stimulation.pulse(command->current_mA);
   pulse->channel = p.channel;
   pulse->ramp_pulses = p.ramp_pulses;
@@ -444,8 +436,7 @@ kneectl_error kneectl_stimulation_of(const kneectl_controller* ctrl, const kneec
 }
 
 kneectl_error kneectl_report_stimulator_fault(kneectl_controller* ctrl, uint32_t cause) {
-  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, true); e != KNEECTL_OK) return e;
   if (cause < KNEECTL_STIM_FAULT_ELECTRODE_ERROR || cause > KNEECTL_STIM_FAULT_DEVICE_ERROR)
     return KNEECTL_ERROR_OUT_OF_RANGE;
   controller_of(ctrl)->report_stimulator_fault(static_cast<kneectl::StimulatorFault>(cause));
@@ -453,15 +444,13 @@ kneectl_error kneectl_report_stimulator_fault(kneectl_controller* ctrl, uint32_t
 }
 
 kneectl_error kneectl_stimulator_fault(const kneectl_controller* ctrl, uint32_t* cause) {
-  if (ctrl == nullptr || cause == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, cause != nullptr); e != KNEECTL_OK) return e;
   *cause = static_cast<std::uint32_t>(controller_of(ctrl)->stimulator_fault());
   return KNEECTL_OK;
 }
 
 kneectl_error kneectl_clear_stimulator_fault(kneectl_controller* ctrl) {
-  if (ctrl == nullptr) return KNEECTL_ERROR_NULL;
-  if (!initialized(ctrl)) return KNEECTL_ERROR_NOT_INITIALIZED;
+  if (const kneectl_error e = check_call(ctrl, true); e != KNEECTL_OK) return e;
   controller_of(ctrl)->clear_stimulator_fault();
   return KNEECTL_OK;
 }

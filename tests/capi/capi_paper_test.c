@@ -12,17 +12,8 @@
 #include <string.h>
 
 #include "capi_plant_helper.h"
+#include "c_check.h"
 #include "kneectl/kneectl.h"
-
-static int failures = 0;
-
-#define CHECK(cond)                                                 \
-  do {                                                              \
-    if (!(cond)) {                                                  \
-      fprintf(stderr, "%s:%d: CHECK(%s) failed\n", __FILE__, __LINE__, #cond); \
-      ++failures;                                                   \
-    }                                                               \
-  } while (0)
 
 static int same_bits(float a, float b) { return memcmp(&a, &b, sizeof a) == 0; }
 
@@ -128,10 +119,5 @@ static void test_paper_scenario(void) {
 int main(void) {
   test_error_paths();
   test_paper_scenario();
-  if (failures != 0) {
-    fprintf(stderr, "%d check(s) failed\n", failures);
-    return 1;
-  }
-  printf("capi_paper_test: all checks passed\n");
-  return 0;
+  return checks_passed("capi_paper_test");
 }

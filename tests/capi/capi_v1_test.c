@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "c_check.h"
 #include "kneectl/kneectl.h"
 
 /* The layout seen by C (kneectl_c.cpp asserts every offset on the C++ side). */
@@ -22,16 +23,6 @@ _Static_assert(sizeof(kneectl_sample) == 20, "kneectl_sample layout");
 _Static_assert(sizeof(kneectl_command) == 56, "kneectl_command layout");
 _Static_assert(offsetof(kneectl_command, fault) == 48, "kneectl_command.fault");
 _Static_assert(sizeof(kneectl_controller) == KNEECTL_CONTROLLER_STORAGE_BYTES + 8, "kneectl_controller layout");
-
-static int failures = 0;
-
-#define CHECK(cond)                                                              \
-  do {                                                                           \
-    if (!(cond)) {                                                               \
-      fprintf(stderr, "%s:%d: CHECK(%s) failed\n", __FILE__, __LINE__, #cond); \
-      ++failures;                                                                \
-    }                                                                            \
-  } while (0)
 
 static void test_version_and_struct_size(void) {
   kneectl_params params;
@@ -465,10 +456,5 @@ int main(void) {
   test_faults();
   test_fatigue_seed();
   test_fatigue_std();
-  if (failures != 0) {
-    fprintf(stderr, "%d check(s) failed\n", failures);
-    return 1;
-  }
-  printf("capi_v1_test: all checks passed\n");
-  return 0;
+  return checks_passed("capi_v1_test");
 }
