@@ -1,11 +1,13 @@
 // What the apps share on the command line: the exit codes of the README, the
-// one-line error rule, the shortest number text, parsing with --help and
+// one-line error rule, opening an output file, the shortest number text, parsing with --help and
 // --version, the --set values, and turning a load's exception into its line.
 #pragma once
 
 #include <CLI/CLI.hpp>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <optional>
 #include <string>
@@ -33,6 +35,14 @@ inline void error_line(std::string_view program, const std::string& message) {
   for (const char c : message) line += (c == '\n' || c == '\r') ? ' ' : c;
   line += '\n';
   std::fputs(line.c_str(), stderr);
+}
+
+// Opens an option's output file for writing; nullptr after the error line
+// ("--option PATH: cannot write: reason").
+inline std::FILE* open_output(std::string_view program, std::string_view option, const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) error_line(program, std::string(option) + " " + path + ": cannot write: " + std::strerror(errno));
+  return f;
 }
 
 // The shortest text that reads back to the same double (t = 0.01 s, not

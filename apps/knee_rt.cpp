@@ -298,17 +298,13 @@ int main(int argc, char** argv) {
   }
   std::FILE* stats_file = nullptr;
   if (!stats_json_path.empty()) {
-    stats_file = std::fopen(stats_json_path.c_str(), "w");
-    if (stats_file == nullptr) {
-      error_line("--stats-json " + stats_json_path + ": cannot write: " + std::strerror(errno));
-      return kExitUsage;
-    }
+    stats_file = open_output(kProgram, "--stats-json", stats_json_path);
+    if (stats_file == nullptr) return kExitUsage;
   }
   std::FILE* stim_log_file = nullptr;
   if (!stim_log_path.empty()) {
-    stim_log_file = std::fopen(stim_log_path.c_str(), "w");
+    stim_log_file = open_output(kProgram, "--stim-log", stim_log_path);
     if (stim_log_file == nullptr) {
-      error_line("--stim-log " + stim_log_path + ": cannot write: " + std::strerror(errno));
       if (stats_file != nullptr) std::fclose(stats_file);
       return kExitUsage;
     }

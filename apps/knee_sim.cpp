@@ -191,11 +191,8 @@ int main(int argc, char** argv) {
 
   std::FILE* summary_json = nullptr;
   if (!summary_json_path.empty()) {
-    summary_json = std::fopen(summary_json_path.c_str(), "w");
-    if (summary_json == nullptr) {
-      error_line("--summary-json " + summary_json_path + ": cannot write: " + std::strerror(errno));
-      return kExitUsage;
-    }
+    summary_json = open_output(kProgram, "--summary-json", summary_json_path);
+    if (summary_json == nullptr) return kExitUsage;
   }
 
   // Every 2 and 3 has been ruled out: a bad input stays one line.

@@ -93,21 +93,15 @@ int main(int argc, char** argv) {
     error_line("--config is required (see --help)");
     return kExitUsage;
   }
-  if (loop_name == "motor") {
-    options.loop = kneectl::TuneLoop::motor;
-  } else if (loop_name == "fes") {
-    options.loop = kneectl::TuneLoop::fes;
+  if (const std::optional<kneectl::TuneLoop> loop = kneectl::tune_loop_named(loop_name)) {
+    options.loop = *loop;
   } else {
     error_line(loop_name.empty() ? "--loop is required: motor or fes (see --help)"
                                  : "--loop \"" + loop_name + "\": expected motor or fes");
     return kExitUsage;
   }
-  if (cost_name == "ise") {
-    options.cost = kneectl::TuneCost::ise;
-  } else if (cost_name == "iae") {
-    options.cost = kneectl::TuneCost::iae;
-  } else if (cost_name == "itae") {
-    options.cost = kneectl::TuneCost::itae;
+  if (const std::optional<kneectl::TuneCost> cost = kneectl::tune_cost_named(cost_name)) {
+    options.cost = *cost;
   } else {
     error_line("--cost \"" + cost_name + "\": expected ise, iae or itae");
     return kExitUsage;

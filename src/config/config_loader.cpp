@@ -269,35 +269,47 @@ class Loader : public LoaderCore {
     return n;
   }
 
+  // ... and each field of a row as a number (blanks around it allowed); false
+  // when it is not one. Finiteness is the caller's check.
+  static bool parse_number(std::string_view x, double& out) {
+    while (!x.empty() && x.back() == ' ') x.remove_suffix(1);
+    while (!x.empty() && x.front() == ' ') x.remove_prefix(1);
+    const auto [ptr, ec] = std::from_chars(x.data(), x.data() + x.size(), out);
+    return !x.empty() && ec == std::errc{} && ptr == x.data() + x.size();
+  }
+
+  // The file `key` names, each data row handed to `take(row, bad)`, where
+  // `bad(problem)` fails at the key naming file:line. Returns the file's path.
+  template <typename Take>
+  std::string for_each_table_row(const std::string& key, const std::string& named, const Take& take) const {
+    const RawValue& v = *find(key);
+    const NamedFile f = read_named_file(key, v, named);
+    LineCursor lines(f.text);
+    for (std::string_view row; next_table_row(lines, row);) {
+      const std::size_t line = lines.line();
+      const auto bad = [&](const std::string& problem) {
+        fail_at(key, v, f.path + ":" + std::to_string(line) + ": " + problem);
+      };
+      take(row, bad);
+    }
+    return f.path;
+  }
+
   // controller.reference.table_file: `t_s,angle_deg` lines (a header line
   // of those names, blank lines and # comments allowed), relative to the file
   // that names it (to the working directory from --set). Read whenever the
   // key is given, so a wrong name is an error under any reference type.
   void read_table(Scenario& s) const {
     const std::string key = "controller.reference.table_file";
-    const RawValue& v = *find(key);
-    const NamedFile named = read_named_file(key, v, s.reference_table_file);
-    const std::string& file = named.path;
-    const std::string& text = named.text;
     auto table = std::make_shared<ReferenceTable<double>>();
     constexpr double kMaxSegmentTicks = 16777216.0;  // 2^24: a segment's tick count stays exact in float
     double last_ticks = -1.0;
-    LineCursor lines(text);
-    for (std::string_view row; next_table_row(lines, row);) {
-      const std::size_t line = lines.line();
-      const auto bad = [&](const std::string& problem) {
-        fail_at(key, v, file + ":" + std::to_string(line) + ": " + problem);
-      };
-      if (table->count == 0 && last_ticks < 0 && row == "t_s,angle_deg") continue;
+    const std::string file = for_each_table_row(key, s.reference_table_file, [&](std::string_view row, const auto& bad) {
+      if (table->count == 0 && last_ticks < 0 && row == "t_s,angle_deg") return;
       const std::size_t comma = row.find(',');
       double t = 0, deg = 0;
-      const auto number = [](std::string_view x, double& out) {
-        while (!x.empty() && x.back() == ' ') x.remove_suffix(1);
-        while (!x.empty() && x.front() == ' ') x.remove_prefix(1);
-        const auto [ptr, ec] = std::from_chars(x.data(), x.data() + x.size(), out);
-        return !x.empty() && ec == std::errc{} && ptr == x.data() + x.size() && std::isfinite(out);
-      };
-      if (comma == std::string_view::npos || !number(row.substr(0, comma), t) || !number(row.substr(comma + 1), deg))
+      if (comma == std::string_view::npos || !parse_number(row.substr(0, comma), t) || !std::isfinite(t) ||
+          !parse_number(row.substr(comma + 1), deg) || !std::isfinite(deg))
         bad("expected t_s,angle_deg (two finite numbers), got " + in_quotes(row));
       if (table->count == ReferenceTable<double>::kCapacity)
         bad("more than " + std::to_string(ReferenceTable<double>::kCapacity) + " points");
@@ -314,8 +326,8 @@ class Loader : public LoaderCore {
       table->angle_rad[table->count] = deg * kRadPerDeg;
       ++table->count;
       last_ticks = n;
-    }
-    if (table->count == 0) fail_at(key, v, file + ": no points; expected t_s,angle_deg lines");
+    });
+    if (table->count == 0) fail_at(key, *find(key), file + ": no points; expected t_s,angle_deg lines");
     s.reference_table = table;
     s.loop.controller.reference.table = s.reference_table.get();
   }
@@ -352,37 +364,24 @@ class Loader : public LoaderCore {
   // caps, so the supervisor never has to cut a designed protocol.
   void read_open_loop_table(Scenario& s) const {
     const std::string key = "controller.open_loop.table_file";
-    const RawValue& v = *find(key);
-    const NamedFile named = read_named_file(key, v, s.open_loop_table_file);
-    const std::string& file = named.path;
-    const std::string& text = named.text;
     const SafetyConfig<double>& caps = s.loop.controller.safety;
     auto table = std::make_shared<OpenLoopTable<double>>();
     constexpr std::string_view kHeader = "t_s,current_mA,tau_motor_Nm";
     bool header = false;
     double last_ticks = -1.0;
-    LineCursor lines(text);
-    for (std::string_view row; next_table_row(lines, row);) {
-      const std::size_t line = lines.line();
-      const auto bad = [&](const std::string& problem) {
-        fail_at(key, v, file + ":" + std::to_string(line) + ": " + problem);
-      };
+    const std::string file = for_each_table_row(key, s.open_loop_table_file, [&](std::string_view row, const auto& bad) {
       if (!header) {
         if (row != kHeader) bad("expected the header " + in_quotes(kHeader) + ", got " + in_quotes(row));
         header = true;
-        continue;
+        return;
       }
       double field[3] = {};
       std::size_t n_fields = 0;
       for (std::string_view rest = row;;) {
         const std::size_t comma = rest.find(',');
-        std::string_view x = rest.substr(0, comma);
-        while (!x.empty() && x.back() == ' ') x.remove_suffix(1);
-        while (!x.empty() && x.front() == ' ') x.remove_prefix(1);
         if (n_fields == 3) bad("expected 3 columns t_s,current_mA,tau_motor_Nm, got more in " + in_quotes(row));
         double out = 0;
-        const auto [ptr, ec] = std::from_chars(x.data(), x.data() + x.size(), out);
-        if (x.empty() || ec != std::errc{} || ptr != x.data() + x.size())
+        if (!parse_number(rest.substr(0, comma), out))
           bad("expected a number in column " + std::to_string(n_fields + 1) + ", got " + in_quotes(row));
         if (!std::isfinite(out)) bad("expected finite numbers, got " + in_quotes(row));
         field[n_fields++] = out;
@@ -404,8 +403,8 @@ class Loader : public LoaderCore {
       table->motor_torque_Nm[table->count] = field[2];
       ++table->count;
       last_ticks = n;
-    }
-    if (table->count == 0) fail_at(key, v, file + ": no rows; expected " + std::string(kHeader) + " lines");
+    });
+    if (table->count == 0) fail_at(key, *find(key), file + ": no rows; expected " + std::string(kHeader) + " lines");
     s.open_loop_table = table;
     s.loop.open_loop_table = s.open_loop_table.get();
   }

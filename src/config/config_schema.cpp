@@ -231,6 +231,22 @@ constexpr KeyAlias kKeyAliases[] = {{"controller.robot_pid", "controller.motor_p
 std::span<const Key> config_schema() { return kSchema; }
 std::span<const KeyAlias> config_key_aliases() { return kKeyAliases; }
 
+// The config word of an enum value, from the same option tables the loader
+// reads (the first name where an alias follows; every name is a literal, so
+// data() ends in a NUL).
+template <typename Enum, std::size_t N>
+const char* word_of(const Option (&options)[N], Enum e) noexcept {
+  for (const Option& o : options)
+    if (o.value == static_cast<int>(e)) return o.name.data();
+  return "?";
+}
+
 }  // namespace schema
+
+const char* to_string(Integrator integrator) noexcept { return schema::word_of(schema::kIntegrators, integrator); }
+const char* to_string(SchedulerType type) noexcept { return schema::word_of(schema::kSchedulerTypes, type); }
+const char* to_string(ReferenceType type) noexcept { return schema::word_of(schema::kReferenceTypes, type); }
+const char* to_string(TransferPolicy policy) noexcept { return schema::word_of(schema::kTransfers, policy); }
+const char* to_string(FatigueSource source) noexcept { return schema::word_of(schema::kFatigueSources, source); }
 
 }  // namespace kneectl

@@ -4,52 +4,7 @@
 
 namespace kneectl {
 
-const char* to_string(Integrator integrator) noexcept {
-  switch (integrator) {
-    case Integrator::rk4: return "rk4";
-    case Integrator::cvode: return "cvode";
-    case Integrator::rk4_adaptive: return "rk4-adaptive";
-  }
-  return "?";
-}
-
-const char* to_string(SchedulerType type) noexcept {
-  switch (type) {
-    case SchedulerType::pdt: return "pdt";
-    case SchedulerType::fes_only: return "fes_only";
-    case SchedulerType::robot_only: return "motor_only";  // the config word; robot_only is its alias
-    case SchedulerType::hysteresis: return "hysteresis";
-    case SchedulerType::open_loop: return "open_loop";
-  }
-  return "?";
-}
-
-const char* to_string(ReferenceType type) noexcept {
-  switch (type) {
-    case ReferenceType::ramp_hold: return "ramp_hold";
-    case ReferenceType::ramp: return "ramp";
-    case ReferenceType::sine: return "sine";
-    case ReferenceType::table: return "table";
-  }
-  return "?";
-}
-
-const char* to_string(TransferPolicy policy) noexcept {
-  switch (policy) {
-    case TransferPolicy::hold: return "hold";
-    case TransferPolicy::reset: return "reset";
-  }
-  return "?";
-}
-
-const char* to_string(FatigueSource source) noexcept {
-  switch (source) {
-    case FatigueSource::observer: return "observer";
-    case FatigueSource::plant: return "plant";
-    case FatigueSource::estimator: return "estimator";
-  }
-  return "?";
-}
+// to_string() of the config enums: config_schema.cpp, from the loader's option tables.
 
 double Scenario::reference_settled_s() const noexcept {
   const ReferenceConfig<double>& r = loop.controller.reference;

@@ -15,30 +15,43 @@
 
 namespace kneectl {
 
-const char* to_string(TuneLoop loop) noexcept { return loop == TuneLoop::motor ? "motor" : "fes"; }
+namespace {
 
-const char* to_string(TuneCost cost) noexcept {
-  switch (cost) {
-    case TuneCost::iae:
-      return "iae";
-    case TuneCost::itae:
-      return "itae";
-    case TuneCost::ise:
-      break;
-  }
-  return "ise";
+// Each cost once: its --cost word, its unit and the summary figure it reads.
+struct CostRow {
+  TuneCost cost;
+  const char* name;
+  const char* unit;
+  double RunSummary::*figure;
+};
+constexpr CostRow kCosts[] = {
+    {TuneCost::ise, "ise", "rad^2 s", &RunSummary::ise_rad2_s},
+    {TuneCost::iae, "iae", "rad s", &RunSummary::iae_rad_s},
+    {TuneCost::itae, "itae", "rad s^2", &RunSummary::itae_rad_s2},
+};
+
+const CostRow& row_of(TuneCost cost) noexcept {
+  for (const CostRow& r : kCosts)
+    if (r.cost == cost) return r;
+  return kCosts[0];
 }
 
-const char* cost_unit(TuneCost cost) noexcept {
-  switch (cost) {
-    case TuneCost::iae:
-      return "rad s";
-    case TuneCost::itae:
-      return "rad s^2";
-    case TuneCost::ise:
-      break;
-  }
-  return "rad^2 s";
+}  // namespace
+
+const char* to_string(TuneLoop loop) noexcept { return loop == TuneLoop::motor ? "motor" : "fes"; }
+const char* to_string(TuneCost cost) noexcept { return row_of(cost).name; }
+const char* cost_unit(TuneCost cost) noexcept { return row_of(cost).unit; }
+
+std::optional<TuneLoop> tune_loop_named(std::string_view name) noexcept {
+  for (const TuneLoop loop : {TuneLoop::motor, TuneLoop::fes})
+    if (name == to_string(loop)) return loop;
+  return std::nullopt;
+}
+
+std::optional<TuneCost> tune_cost_named(std::string_view name) noexcept {
+  for (const CostRow& r : kCosts)
+    if (name == r.name) return r.cost;
+  return std::nullopt;
 }
 
 const char* scheduler_for(TuneLoop loop) noexcept { return loop == TuneLoop::motor ? "motor_only" : "fes_only"; }
@@ -49,17 +62,7 @@ PidConfig<double>& pid_of(ControllerConfig<double>& c, TuneLoop loop) noexcept {
   return loop == TuneLoop::motor ? c.motor_pid : c.fes_pid;
 }
 
-double figure(const RunSummary& s, TuneCost cost) noexcept {
-  switch (cost) {
-    case TuneCost::iae:
-      return s.iae_rad_s;
-    case TuneCost::itae:
-      return s.itae_rad_s2;
-    case TuneCost::ise:
-      break;
-  }
-  return s.ise_rad2_s;
-}
+double figure(const RunSummary& s, TuneCost cost) noexcept { return s.*row_of(cost).figure; }
 
 // kFailureCost · (2 − done), done = the share of the run before the failure.
 double failure_cost(std::uint64_t failed_tick, std::uint64_t duration_ticks) noexcept {

@@ -8,7 +8,9 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include "kneectl/pid.hpp"
 #include "sim/run_metrics.hpp"
@@ -29,6 +31,9 @@ enum class TuneCost : std::uint8_t {
 [[nodiscard]] const char* to_string(TuneLoop loop) noexcept;
 [[nodiscard]] const char* to_string(TuneCost cost) noexcept;
 [[nodiscard]] const char* cost_unit(TuneCost cost) noexcept;
+// The enum a --loop / --cost word names (to_string's inverse); nullopt for any other word.
+[[nodiscard]] std::optional<TuneLoop> tune_loop_named(std::string_view name) noexcept;
+[[nodiscard]] std::optional<TuneCost> tune_cost_named(std::string_view name) noexcept;
 // The scheduler type's YAML name for the loop ("motor_only" / "fes_only").
 [[nodiscard]] const char* scheduler_for(TuneLoop loop) noexcept;
 
