@@ -42,25 +42,23 @@ void write_all(benchmark::State& state, std::FILE* out) {
   }
 }
 
-void BM_CsvWriterDevNull(benchmark::State& state) {
-  std::FILE* out = std::fopen("/dev/null", "w");
+// The writer into an already open file (closed after); skipped if it is not.
+void write_all_to(benchmark::State& state, std::FILE* out, const char* what) {
   if (out == nullptr) {
-    state.SkipWithError("cannot open /dev/null");
+    state.SkipWithError(what);
     return;
   }
   write_all(state, out);
   std::fclose(out);
 }
+
+void BM_CsvWriterDevNull(benchmark::State& state) {
+  write_all_to(state, std::fopen("/dev/null", "w"), "cannot open /dev/null");
+}
 BENCHMARK(BM_CsvWriterDevNull)->Unit(benchmark::kMillisecond);
 
 void BM_CsvWriterTmpFile(benchmark::State& state) {
-  std::FILE* out = std::tmpfile();
-  if (out == nullptr) {
-    state.SkipWithError("cannot create a temporary file");
-    return;
-  }
-  write_all(state, out);
-  std::fclose(out);
+  write_all_to(state, std::tmpfile(), "cannot create a temporary file");
 }
 BENCHMARK(BM_CsvWriterTmpFile)->Unit(benchmark::kMillisecond);
 

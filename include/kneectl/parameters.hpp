@@ -74,13 +74,13 @@ struct PassiveParams {
   Scalar d6 = Scalar(-10.0);      // 1/rad
 
   [[nodiscard]] constexpr ParamError validate() const noexcept {
-    if (!detail::finite(phi0_rad)) return {"phi0_rad", "a finite number"};
-    if (!detail::finite(d1)) return {"d1", "a finite number"};
-    if (!detail::finite(d2)) return {"d2", "a finite number"};
-    if (!detail::finite(d3)) return {"d3", "a finite number"};
-    if (!detail::finite(d4)) return {"d4", "a finite number"};
-    if (!detail::finite(d5)) return {"d5", "a finite number"};
-    if (!detail::finite(d6)) return {"d6", "a finite number"};
+    // Every coefficient of eq 2 only needs to be finite (signs are the model's choice).
+    const struct {
+      const char* name;
+      Scalar value;
+    } coefficients[] = {{"phi0_rad", phi0_rad}, {"d1", d1}, {"d2", d2}, {"d3", d3}, {"d4", d4}, {"d5", d5}, {"d6", d6}};
+    for (const auto& c : coefficients)
+      if (!detail::finite(c.value)) return {c.name, "a finite number"};
     return {};
   }
 };

@@ -19,15 +19,12 @@
 namespace {
 
 using namespace kneectl::test;  // scalar_test_support.hpp
-using kneectl::FaultCause;
-using kneectl::SchedulerType;
-using kneectl::SensorSample;
+using kneectl::FaultCause, kneectl::SchedulerType, kneectl::SensorSample;
 namespace status = kneectl::status;
 
 template <typename Scalar>
 kneectl::ControllerConfig<Scalar> held_at_half_radian(SchedulerType type) {
-  kneectl::ControllerConfig<Scalar> c{};
-  c.scheduler.type = type;
+  kneectl::ControllerConfig<Scalar> c = config_for<Scalar>(type);
   c.reference.target_rad = Scalar(0.5);
   c.reference.ramp_s = Scalar(0);  // a constant target
   return c;

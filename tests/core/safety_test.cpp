@@ -17,18 +17,8 @@
 namespace {
 
 using namespace kneectl::test;  // scalar_test_support.hpp
-using kneectl::FaultCause;
-using kneectl::Mode;
-using kneectl::SchedulerType;
-using kneectl::SensorSample;
+using kneectl::FaultCause, kneectl::Mode, kneectl::SchedulerType, kneectl::SensorSample;
 namespace status = kneectl::status;
-
-template <typename Scalar>
-kneectl::ControllerConfig<Scalar> config_for(SchedulerType type) {
-  kneectl::ControllerConfig<Scalar> c{};
-  c.scheduler.type = type;
-  return c;
-}
 
 template <typename Scalar>
 class Safety : public ::testing::Test {};

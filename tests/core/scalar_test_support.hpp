@@ -1,6 +1,7 @@
 // What the core's float-and-double tests share, so each file says only what it
 // tests: the two Scalars every typed suite runs with, degrees to radians, and
-// the sensor samples the supervisor's tests feed.
+// the sensor samples the supervisor's tests feed, a controller config per
+// scheduler.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <cstdint>
 #include <numbers>
 
+#include "kneectl/controller.hpp"
 #include "kneectl/safety_supervisor.hpp"
 
 namespace kneectl::test {
@@ -36,6 +38,14 @@ SensorSample<Scalar> counted(Scalar theta_rad, std::uint32_t sequence, std::uint
   SensorSample<Scalar> s = sample(theta_rad, sequence, true);
   s.missed_ticks = missed_ticks;
   return s;
+}
+
+// The default controller under one scheduler.
+template <typename Scalar>
+ControllerConfig<Scalar> config_for(SchedulerType type) {
+  ControllerConfig<Scalar> c{};
+  c.scheduler.type = type;
+  return c;
 }
 
 }  // namespace kneectl::test

@@ -52,21 +52,20 @@ add_test(NAME regression_strategies_doc_up_to_date
   COMMAND ${KNEECTL_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/make_strategies.py
     --knee-sim $<TARGET_FILE:knee_sim> --check)
 
+# An in-process regression test: the library and the source tree's configs.
+function(kneectl_add_sim_gtest name source)
+  kneectl_add_gtest(${name} ${source})
+  target_link_libraries(${name} PRIVATE kneectl::sim)
+  target_compile_definitions(${name} PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endfunction()
+
 # config/smooth_handover.yaml's figures (issue 12 item 2), in-process.
-kneectl_add_gtest(kneectl_smooth_handover_test smooth_handover_test.cpp)
-target_link_libraries(kneectl_smooth_handover_test PRIVATE kneectl::sim)
-target_compile_definitions(kneectl_smooth_handover_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+kneectl_add_sim_gtest(kneectl_smooth_handover_test smooth_handover_test.cpp)
 
 # The fatigue estimator's targets (issue 15 item 4), in-process.
-kneectl_add_gtest(kneectl_fatigue_estimator_test fatigue_estimator_test.cpp)
-target_link_libraries(kneectl_fatigue_estimator_test PRIVATE kneectl::sim)
-target_compile_definitions(kneectl_fatigue_estimator_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+kneectl_add_sim_gtest(kneectl_fatigue_estimator_test fatigue_estimator_test.cpp)
 # ... and under an unmodelled torque, with the disturbance state (issue 24).
-kneectl_add_gtest(kneectl_disturbance_estimator_test disturbance_estimator_test.cpp)
-target_link_libraries(kneectl_disturbance_estimator_test PRIVATE kneectl::sim)
-target_compile_definitions(kneectl_disturbance_estimator_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+kneectl_add_sim_gtest(kneectl_disturbance_estimator_test disturbance_estimator_test.cpp)
 
 # The 60-minute session (issue 13): float and double controllers choose the same modes.
-kneectl_add_gtest(kneectl_session_test session_test.cpp)
-target_link_libraries(kneectl_session_test PRIVATE kneectl::sim)
-target_compile_definitions(kneectl_session_test PRIVATE KNEECTL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+kneectl_add_sim_gtest(kneectl_session_test session_test.cpp)

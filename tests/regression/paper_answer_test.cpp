@@ -92,15 +92,21 @@ Comparison compare_to_answer(const Table& fresh, const Table& answer) {
   return out;
 }
 
-TEST(PaperAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
-  const SimRun sim = run_knee_sim("paper");
+// One run against one answer file: header, rows, a tolerance per column,
+// then the column-by-column comparison with its printed report.
+void expect_run_matches_answer(const SimRun& sim, const std::string& path, bool estimator_columns_are_numbers) {
   ASSERT_EQ(sim.exit_code, 0) << sim.command << "\nstderr:\n" << sim.stderr_text;
   const Table fresh = parse_csv(sim.stdout_text, "knee_sim stdout");
-  const Table answer = read_csv_file(answer_path());
+  const Table answer = read_csv_file(path);
 
-  ASSERT_EQ(fresh.header, answer.header) << "CSV header differs from " << answer_path();
-  ASSERT_EQ(fresh.rows(), answer.rows()) << "row count differs from " << answer_path();
+  ASSERT_EQ(fresh.header, answer.header) << "CSV header differs from " << path;
+  ASSERT_EQ(fresh.rows(), answer.rows()) << "row count differs from " << path;
   ASSERT_EQ(std::size(kTolerances), answer.header.size()) << "a column has no stated tolerance";
+  // With the estimator its columns are numbers, not the observer's "nan".
+  if (estimator_columns_are_numbers) {
+    for (const char* name : {"fatigue_std", "disturbance_estimate_Nm"})
+      for (const double v : answer.col(name)) ASSERT_TRUE(std::isfinite(v)) << name;
+  }
 
   const Comparison cmp = compare_to_answer(fresh, answer);
   std::printf("%s", cmp.report.c_str());
@@ -109,24 +115,12 @@ TEST(PaperAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
                       << "If the change is intended, run scripts/regenerate_answers.sh and review the diff.";
 }
 
+TEST(PaperAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
+  expect_run_matches_answer(run_knee_sim("paper"), answer_path(), false);
+}
+
 TEST(TiredPatientAnswer, KneeSimMatchesAnswerFileColumnByColumn) {
-  const SimRun sim = run_knee_sim_config("tired_patient.yaml");
-  ASSERT_EQ(sim.exit_code, 0) << sim.command << "\nstderr:\n" << sim.stderr_text;
-  const Table fresh = parse_csv(sim.stdout_text, "knee_sim stdout");
-  const Table answer = read_csv_file(tired_answer_path());
-
-  ASSERT_EQ(fresh.header, answer.header) << "CSV header differs from " << tired_answer_path();
-  ASSERT_EQ(fresh.rows(), answer.rows()) << "row count differs from " << tired_answer_path();
-  ASSERT_EQ(std::size(kTolerances), answer.header.size()) << "a column has no stated tolerance";
-  // The estimator's columns are numbers here, not the observer's "nan".
-  for (const char* name : {"fatigue_std", "disturbance_estimate_Nm"})
-    for (const double v : answer.col(name)) ASSERT_TRUE(std::isfinite(v)) << name;
-
-  const Comparison cmp = compare_to_answer(fresh, answer);
-  std::printf("%s", cmp.report.c_str());
-  EXPECT_TRUE(cmp.ok) << cmp.first_offence << "\n"
-                      << cmp.report
-                      << "If the change is intended, run scripts/regenerate_answers.sh and review the diff.";
+  expect_run_matches_answer(run_knee_sim_config("tired_patient.yaml"), tired_answer_path(), true);
 }
 
 // The comparison itself can fail: the answer file against perturbed copies.
