@@ -8,6 +8,7 @@
 #include <exception>
 #include <new>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "kneectl/closed_loop.hpp"
@@ -137,23 +138,20 @@ Evaluation evaluate_gains(const Scenario& scenario, TuneLoop loop, const PidGain
 
 namespace {
 
+// Why NLopt stopped, in the report's words (any other result: "stopped").
+constexpr std::pair<nlopt::result, const char*> kStopReasons[] = {
+    {nlopt::SUCCESS, "converged"},
+    {nlopt::STOPVAL_REACHED, "stop value reached"},
+    {nlopt::FTOL_REACHED, "cost tolerance reached"},
+    {nlopt::XTOL_REACHED, "gain tolerance reached"},
+    {nlopt::MAXEVAL_REACHED, "evaluation cap reached"},
+    {nlopt::MAXTIME_REACHED, "time cap reached"},
+};
+
 const char* describe(nlopt::result r) noexcept {
-  switch (r) {
-    case nlopt::SUCCESS:
-      return "converged";
-    case nlopt::STOPVAL_REACHED:
-      return "stop value reached";
-    case nlopt::FTOL_REACHED:
-      return "cost tolerance reached";
-    case nlopt::XTOL_REACHED:
-      return "gain tolerance reached";
-    case nlopt::MAXEVAL_REACHED:
-      return "evaluation cap reached";
-    case nlopt::MAXTIME_REACHED:
-      return "time cap reached";
-    default:
-      return "stopped";
-  }
+  for (const auto& [result, text] : kStopReasons)
+    if (result == r) return text;
+  return "stopped";
 }
 
 struct Search {

@@ -30,22 +30,22 @@ const std::string kSmallCap = "25";
 
 ProcessResult knee_tune(const std::vector<std::string>& args) { return kneectl::test::run_app(kKneeTune, args); }
 
-// The number after "# <label>: " in knee_tune's stdout.
-double comment_figure(const std::string& out, const std::string& label) {
-  const std::string key = "# " + label + ": ";
-  const std::size_t at = out.find(key);
+// The number after `key` in `text`, up to one of `ends`; NaN when key is absent.
+double number_after(const std::string& text, const std::string& key, const char* ends) {
+  const std::size_t at = text.find(key);
   if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
   const std::size_t from = at + key.size();
-  return parse_double(out.substr(from, out.find(' ', from) - from));
+  return parse_double(text.substr(from, text.find_first_of(ends, from) - from));
+}
+
+// The number after "# <label>: " in knee_tune's stdout.
+double comment_figure(const std::string& out, const std::string& label) {
+  return number_after(out, "# " + label + ": ", " ");
 }
 
 // A number member of knee_sim's summary JSON.
 double json_figure(const std::string& json, const std::string& key) {
-  const std::string k = "\"" + key + "\": ";
-  const std::size_t at = json.find(k);
-  if (at == std::string::npos) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t from = at + k.size();
-  return parse_double(json.substr(from, json.find_first_of(",\n}", from) - from));
+  return number_after(json, "\"" + key + "\": ", ",\n}");
 }
 
 std::string read_text(const fs::path& p) {

@@ -14,13 +14,8 @@
 
 namespace {
 
-using kneectl::FaultCause;
-using kneectl::Mode;
-using kneectl::SchedulerType;
-using kneectl::StimulationConfig;
-using kneectl::StimulationLimiter;
-using kneectl::StimulatorFault;
-using kneectl::StimulatorFaultPolicy;
+using kneectl::FaultCause, kneectl::Mode, kneectl::SchedulerType;
+using kneectl::StimulationConfig, kneectl::StimulationLimiter, kneectl::StimulatorFault, kneectl::StimulatorFaultPolicy;
 namespace status = kneectl::status;
 
 template <typename Scalar>

@@ -16,12 +16,7 @@ namespace {
 using kneectl::StimulatorFault;
 using kneectl::test::FakeP24;
 using kneectl::test::FakeP24Options;
-
-std::string joined(const std::vector<std::string>& lines) {
-  std::string all;
-  for (const std::string& l : lines) all += l + "\n";
-  return all;
-}
+using kneectl::test::joined;
 
 double wall_s(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

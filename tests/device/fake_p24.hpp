@@ -69,4 +69,11 @@ class FakeP24 {
   double init_wall_s_ = -1;
 };
 
+// The fake's complaints (errors()) one per line, for a failure message.
+inline std::string joined(const std::vector<std::string>& lines) {
+  std::string all;
+  for (const std::string& l : lines) all += l + "\n";
+  return all;
+}
+
 }  // namespace kneectl::test

@@ -17,13 +17,8 @@ namespace {
 
 using kneectl::test::FakeP24;
 using kneectl::test::FakeP24Options;
+using kneectl::test::joined;
 using kneectl::test::run_process;
-
-std::string joined(const std::vector<std::string>& lines) {
-  std::string all;
-  for (const std::string& l : lines) all += l + "\n";
-  return all;
-}
 
 const std::string kPaper = std::string(KNEECTL_SOURCE_DIR) + "/config/paper.yaml";
 constexpr std::uint32_t kDegraded = 1u << 12;
