@@ -55,6 +55,11 @@ target_compile_definitions(fw_core INTERFACE EIGEN_NO_DEBUG EIGEN_DONT_VECTORIZE
 # against 768 B. -DKNEECTL_FW_ESTIMATOR=ON builds it in to measure it.
 option(KNEECTL_FW_ESTIMATOR "firmware: build the fatigue estimator in (over the size budgets)" OFF)
 target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${KNEECTL_FW_ESTIMATOR}>)
+# The estimator the firmware holds is its firmware-grade form
+# (fatigue_estimator_fast.hpp: P's upper triangle, the Jacobian's non-zeros,
+# 5 ms mean steps, fast_math.hpp's exp/sin/cos without errno); the host keeps
+# the reference form, which tests/core/fast_estimator_test.cpp holds it to.
+target_compile_definitions(fw_core INTERFACE KNEECTL_FAST_ESTIMATOR=1)
 # The pulse limits and the current slew limit (issue 22) are left out too, to
 # stay within the flash budget: the C API's stimulation config is always the
 # default, which no cap up to 130 mA can make break a limit (static_assert in

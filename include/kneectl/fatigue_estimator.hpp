@@ -37,6 +37,12 @@
 #ifndef KNEECTL_FATIGUE_ESTIMATOR
 #define KNEECTL_FATIGUE_ESTIMATOR 1
 #endif
+// KNEECTL_FAST_ESTIMATOR=1 makes the controller hold the firmware-grade form
+// (fatigue_estimator_fast.hpp) instead of this reference form. The firmware
+// build sets it; the host keeps the reference, its oracle (issue 24).
+#ifndef KNEECTL_FAST_ESTIMATOR
+#define KNEECTL_FAST_ESTIMATOR 0
+#endif
 
 namespace kneectl {
 
@@ -59,6 +65,16 @@ inline constexpr double kMaxStrengthScale = 10.0;
 // The knee is at rest when the controller starts (a seated, hanging shank);
 // this is how sure the filter is of ω = 0 at its first sample (rad/s).
 inline constexpr double kInitialOmegaStd_rad_s = 0.05;
+
+// |d̂| is kept within m g l_c, the gravity torque of the shank held
+// horizontal (issue 24): a constant bias as large as the shank's whole weight
+// is no longer an unmodelled detail the filter can absorb, and an unbounded
+// d̂ could trade off against μ̂ and s without limit. The shipped scenarios
+// stay far inside it (tired_patient.yaml: |d̂| <= 0.03 N·m, the bound 41 N·m).
+template <typename Scalar>
+[[nodiscard]] constexpr Scalar disturbance_limit_Nm(const PlantParams<Scalar>& model) noexcept {
+  return max_gravity_torque_Nm(model.shank);
+}
 
 // Tuning of the filter (Q and R; docs/model.md section 11 says why these
 // values). Noise densities are for continuous white noise: over a tick of
@@ -150,6 +166,7 @@ class FatigueEstimator {
         substeps_(substeps),
         r_(config.angle_noise_rad * config.angle_noise_rad),
         disturbance_q_(config.disturbance_noise_Nm_per_sqrt_s * config.disturbance_noise_Nm_per_sqrt_s),
+        disturbance_limit_Nm_(disturbance_limit_Nm(model)),
         with_disturbance_(config.disturbance_noise_Nm_per_sqrt_s > Scalar(0)) {
     const Scalar torque_noise = config.torque_noise_Nm_sqrt_s * inv_inertia_per_kgm2_;
     q_[estimator_index::theta] = Scalar(0);
@@ -198,7 +215,10 @@ class FatigueEstimator {
     const Scalar innovation = theta_rad - z[estimator_index::theta];
     const Scalar inv_s = Scalar(1) / (p(0, 0) + r_);
     const Vector k = p.col(0) * inv_s;
-    if (with_disturbance_) correct_disturbance(s, k, inv_s, innovation);
+    if (with_disturbance_) {
+      correct_disturbance(s, k, inv_s, innovation);
+      s.disturbance_Nm = std::clamp(s.disturbance_Nm, -disturbance_limit_Nm_, disturbance_limit_Nm_);
+    }
     z += k * innovation;
     // Joseph: P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ. With M = (I − K H) P =
     // P − K P.row(0): P ← M − (M e0) Kᵀ + R K Kᵀ.
@@ -383,6 +403,7 @@ class FatigueEstimator {
   Scalar initial_strength_variance_{};
   Scalar fatigue_q_per_activation_{};
   Scalar disturbance_q_;
+  Scalar disturbance_limit_Nm_;
   bool with_disturbance_;
 };
 
@@ -410,9 +431,24 @@ struct NoFatigueEstimator {
 };
 
 template <typename Scalar>
-using EstimatorStateOf =
-    std::conditional_t<kHasFatigueEstimator, FatigueEstimatorState<Scalar>, NoFatigueEstimatorState<Scalar>>;
+struct FastFatigueEstimatorState;  // fatigue_estimator_fast.hpp
 template <typename Scalar>
-using EstimatorOf = std::conditional_t<kHasFatigueEstimator, FatigueEstimator<Scalar>, NoFatigueEstimator<Scalar>>;
+class FastFatigueEstimator;
+
+inline constexpr bool kFastFatigueEstimator = KNEECTL_FAST_ESTIMATOR != 0;
+template <typename Scalar>
+using EstimatorStateOf = std::conditional_t<
+    kHasFatigueEstimator,
+    std::conditional_t<kFastFatigueEstimator, FastFatigueEstimatorState<Scalar>, FatigueEstimatorState<Scalar>>,
+    NoFatigueEstimatorState<Scalar>>;
+template <typename Scalar>
+using EstimatorOf = std::conditional_t<
+    kHasFatigueEstimator,
+    std::conditional_t<kFastFatigueEstimator, FastFatigueEstimator<Scalar>, FatigueEstimator<Scalar>>,
+    NoFatigueEstimator<Scalar>>;
 
 }  // namespace kneectl
+
+#if KNEECTL_FAST_ESTIMATOR
+#include "kneectl/fatigue_estimator_fast.hpp"
+#endif

@@ -3,6 +3,8 @@ kneectl_add_gtest(core_tests
   handover_test.cpp
   estimator_test.cpp
   estimator_correction_test.cpp
+  fast_estimator_test.cpp
+  fast_math_test.cpp
   observer_test.cpp
   open_loop_test.cpp
   pid_antiwindup_test.cpp

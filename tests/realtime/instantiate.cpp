@@ -2,6 +2,7 @@
 // file and one file per public header are compiled with -fno-exceptions
 // -fno-rtti (see CMakeLists.txt), as firmware builds them.
 #include "kneectl/core.hpp"
+#include "kneectl/fatigue_estimator_fast.hpp"
 
 template class kneectl::KneePlant<float>;
 template class kneectl::KneePlant<double>;
@@ -13,6 +14,8 @@ template class kneectl::FatigueObserver<float>;
 template class kneectl::FatigueObserver<double>;
 template class kneectl::FatigueEstimator<float>;
 template class kneectl::FatigueEstimator<double>;
+template class kneectl::FastFatigueEstimator<float>;
+template class kneectl::FastFatigueEstimator<double>;
 template class kneectl::HybridController<float>;
 template class kneectl::HybridController<double>;
 template class kneectl::ClosedLoop<float>;
