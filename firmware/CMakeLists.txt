@@ -48,12 +48,12 @@ target_include_directories(fw_core INTERFACE ${KNEECTL_ROOT}/include ${CMAKE_CUR
                                              ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(fw_core SYSTEM INTERFACE ${KNEECTL_EIGEN_INCLUDE_DIR})
 target_compile_definitions(fw_core INTERFACE EIGEN_NO_DEBUG EIGEN_DONT_VECTORIZE EIGEN_NO_MALLOC)
-# The fatigue estimator (issue 15) is left out of this build: with it the
-# controller-only image is 33,768 B of flash and 2,112 B of static RAM
-# (expf brings newlib's errno and its 1 KB impure_data) against the budgets
-# of tests/firmware (23,552 B, 1,536 B), and HybridController<float> is 984 B
-# against 768 B. -DKNEECTL_FW_ESTIMATOR=ON builds it in to measure it.
-option(KNEECTL_FW_ESTIMATOR "firmware: build the fatigue estimator in (over the size budgets)" OFF)
+# The fatigue estimator (issue 15) is built in (issue 24): its firmware-grade
+# form keeps the controller-only image within 28 KiB of flash and 2 KiB of
+# static RAM and the supervised tick within 5,000 instructions (the budgets
+# of tests/firmware; docs/firmware.md gives the figures).
+# -DKNEECTL_FW_ESTIMATOR=OFF leaves it out (its state, model and code).
+option(KNEECTL_FW_ESTIMATOR "firmware: build the fatigue estimator in" ON)
 target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${KNEECTL_FW_ESTIMATOR}>)
 # The estimator the firmware holds is its firmware-grade form
 # (fatigue_estimator_fast.hpp: P's upper triangle, the Jacobian's non-zeros,
@@ -72,16 +72,24 @@ target_compile_definitions(fw_core INTERFACE KNEECTL_STIMULATION_LIMITS=0)
 # carries the options), which this pays for.
 target_compile_definitions(fw_core INTERFACE KNEECTL_C_OPTION_PATHS=0)
 # The controller storage this configuration needs (the host's is 4 KiB):
-# HybridController<float> without the estimator fits in 768 B (the budget
-# tests/firmware checks); src/capi/kneectl_c.cpp static_asserts it. With the
-# estimator built in it needs more.
+# HybridController<float> is 1,024 B with the fast estimator (1,280 B with
+# the reference form's state and model), 768 B without any;
+# src/capi/kneectl_c.cpp static_asserts it.
 # KNEECTL_STORAGE_BUILT_FROM_SOURCE: every file of the image, the C API
 # included, sees the same size (kneectl.h).
 if(KNEECTL_FW_ESTIMATOR)
-  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=1280 KNEECTL_STORAGE_BUILT_FROM_SOURCE)
+  target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=1024 KNEECTL_STORAGE_BUILT_FROM_SOURCE)
 else()
   target_compile_definitions(fw_core INTERFACE KNEECTL_CONTROLLER_STORAGE_BYTES=768 KNEECTL_STORAGE_BUILT_FROM_SOURCE)
 endif()
+# KNEECTL_FW_OPT, -Os by default (after the Release -O3, so it wins): for size. At -O3 the
+# controller-only image with the estimator is 35,376 B (the budget 28,672 B):
+# -O3 unrolls and inlines the estimator's RK4 stages and the cold
+# configuration code (validate(), the observer's constructor) several times
+# over. -Os: 27,432 B, and the supervised tick with the estimator 4,371
+# instructions (4,875 at -O3), the observer's 1,456 (1,062). -O2: 31,780 B,
+# 4,215 and 1,242 instructions.
+set(KNEECTL_FW_OPT -Os CACHE STRING "firmware: the optimisation flag (docs/firmware.md's figures are -Os)")
 # -ffp-contract=off: the flag the host's kneectl::core carries as a usage
 # requirement (top-level CMakeLists.txt), given explicitly here because this
 # cross build does not use that target. g++ fuses a*b+c into VFMA by default
@@ -90,7 +98,11 @@ endif()
 # the target rounds each operation as the host's float build does.
 # No -Werror here: warnings are errors when CMAKE_COMPILE_WARNING_AS_ERROR is
 # on, which the top-level build passes down from its presets.
-target_compile_options(fw_core INTERFACE -ffp-contract=off
+# -fno-math-errno: sqrt (σ of μ̂) becomes the FPU's VSQRT alone; with errno
+# it calls newlib's sqrtf for a negative argument, which links errno and its
+# 1 KB reentrancy structure (the estimator takes sqrt of max(P, 0) only).
+# Results are the same: VSQRT is IEEE's correctly rounded square root.
+target_compile_options(fw_core INTERFACE ${KNEECTL_FW_OPT} -ffp-contract=off -fno-math-errno
   -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Wdouble-promotion)
 
 set(KNEECTL_FW_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
@@ -153,6 +165,10 @@ if(KNEECTL_FW_ESTIMATOR)
   kneectl_fw_executable(fw_rt_cost_estimator ${KNEECTL_FW_RT_SOURCES} src/supervisor_probe.cpp)
   target_compile_definitions(fw_rt_cost_estimator PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_MEASURE_SUPERVISOR
                                                           KNEECTL_FW_ESTIMATOR_TICK)
+endif()
+if(KNEECTL_FW_ESTIMATOR)
+  # The estimator's parts timed one by one (docs/firmware.md section 8).
+  kneectl_fw_executable(fw_estimator_parts src/estimator_parts_main.cpp src/hal_none.cpp)
 endif()
 kneectl_fw_executable(fw_rt_hang ${KNEECTL_FW_RT_SOURCES})
 target_compile_definitions(fw_rt_hang PRIVATE KNEECTL_FW_DEFAULT_PARAMS KNEECTL_FW_HANG_AT_TICK=500)

@@ -91,7 +91,7 @@ void configure(float rate_hz) noexcept {
 bool use_bench_patient(const unsigned char* sector) noexcept {
   kneectl_fw::BenchPatient b;
   __builtin_memcpy(&b, sector + kneectl_fw::bench_patient_offset, sizeof b);
-  if (b.magic != kneectl_fw::bench_patient_magic) return false;
+  if (!kneectl_fw::bench_record_valid(b)) return false;
   g_plant = kneectl::KneePlant<float>(kneectl_fw::bench_plant(b));
   g_substeps = b.params.observer.substeps;
   g_run_ticks = b.duration_ticks + 1u;

@@ -35,7 +35,7 @@ namespace kneectl::fast_math {
 
 // e^x with the accuracy stated above.
 template <typename Scalar>
-[[nodiscard]] inline Scalar exp(Scalar x) noexcept {
+[[nodiscard, gnu::always_inline]] inline Scalar exp(Scalar x) noexcept {
   if constexpr (!std::is_same_v<Scalar, float>) {
     return std::exp(x);
   } else {
@@ -69,7 +69,7 @@ struct SinCos {
 
 // sin x and cos x together (they share the reduction), accuracy as above.
 template <typename Scalar>
-[[nodiscard]] inline SinCos<Scalar> sincos(Scalar x) noexcept {
+[[nodiscard, gnu::always_inline]] inline SinCos<Scalar> sincos(Scalar x) noexcept {
   if constexpr (!std::is_same_v<Scalar, float>) {
     return {std::sin(x), std::cos(x)};
   } else {

@@ -21,14 +21,17 @@
 //     reference's block formulas (docs/model.md section 12): the same matrix.
 //  4. The mean: RK4 over the same right-hand side with fewer substeps (the
 //     one approximation beyond rounding). The reference takes the plant's
-//     (10 per 10 ms tick); this form takes steps of at most kMaxMeanStep_s.
-//     Why that is enough: on the knee the fastest eigenvalue of A is below
-//     |λ| = 15 /s (stiffness at most ~150 N·m/rad over J = 0.77 kg·m², the
-//     damping d2/J = 5.2 /s, 1/T_a = 3.8 /s), so with h = 5 ms |hλ| <= 0.075
-//     and RK4's relative local error on a mode, (hλ)^5/5!, is <= 2e-8: under
-//     float's half ulp (6e-8). In float the fewer substeps cost nothing the
-//     rounding does not already cost; in double they add ~1e-8 of the
-//     per-tick change, which the angle correction (σ = 0.1°) absorbs.
+//     (10 per 10 ms tick); this form takes steps of at most kMaxMeanStep_s,
+//     one per tick at 100 Hz. Why that is enough: on the knee the fastest
+//     eigenvalue of A is below |λ| = 15 /s (stiffness at most ~150 N·m/rad
+//     over J = 0.77 kg·m², the damping d2/J = 5.2 /s, 1/T_a = 3.8 /s), so
+//     with h = 10 ms |hλ| <= 0.15 and RK4's relative local error on a mode,
+//     (hλ)^5/5!, is <= 6.3e-7 of each tick's change; the angle correction
+//     (σ = 0.1°) keeps it from accumulating. Measured on the tired patient
+//     (tests/core/fast_estimator_test.cpp): μ̂ within 2.7e-7 of the
+//     reference in double; in float both forms' rounding (~6e-6) dominates.
+//     Two steps (5 ms) cut the double figure to 1.7e-8 and cost ~1,000
+//     instructions a tick more on the Cortex-M4F: over the 5,000 budget.
 //  5. The terms at the start of the span (sin ψ, the end-stop exponentials,
 //     eq 3's shape) serve both the first RK4 stage and the Jacobian.
 //  6. exp, sin and cos are fast_math.hpp's (float: ≤ 4e-7 relative for exp,
@@ -51,7 +54,7 @@
 namespace kneectl {
 
 // The largest RK4 step of the fast form's mean (s); shortcut 4 above.
-inline constexpr double kMaxMeanStep_s = 0.005;
+inline constexpr double kMaxMeanStep_s = 0.01;
 
 namespace fast_estimator_detail {
 inline constexpr int kStates = 6;  // θ, ω, α, δ, s, d
@@ -157,10 +160,9 @@ class FastFatigueEstimator {
     for (int i = 0; i < n; ++i) m0[i] = p0[i] - k[i] * p0[0];
     // P ← M (I − K H)ᵀ + R K Kᵀ, element (i, j): (P_ij − K_i P_0j) − M_i0 K_j + R K_i K_j.
     for (int i = 0; i < n; ++i) {
-      for (int j = i; j < n; ++j) {
-        Scalar& pij = s.p[upper(i, j)];
-        pij = (pij - k[i] * p0[j]) - m0[i] * k[j] + (r_ * k[i]) * k[j];
-      }
+      Scalar* row = &s.p[upper(i, 0)];  // P(i, j) is row[j] for j >= i (upper() is linear in j)
+      const Scalar rk = r_ * k[i];
+      for (int j = i; j < n; ++j) row[j] = (row[j] - k[i] * p0[j]) - m0[i] * k[j] + rk * k[j];
     }
     for (int i = 0; i < estimator_index::size; ++i) s.z[i] += k[i] * innovation;
     if (with_disturbance_) s.disturbance_Nm += k[kDisturbance] * innovation;
@@ -174,25 +176,29 @@ class FastFatigueEstimator {
     const Scalar span_s = ticks == 1 ? dt_s_ : dt_s_ * static_cast<Scalar>(ticks);
     const Scalar joint_torque_Nm = with_disturbance_ ? motor_torque_Nm + s.disturbance_Nm : motor_torque_Nm;
     const Scalar strength = s.z[kS];
-    Mean x{s.z[kTheta], s.z[kOmega], s.z[kAlpha], s.z[kDelta]};
-    const Terms t0 = terms(x);
+    Mean x{{s.z[kTheta], s.z[kOmega], s.z[kAlpha], s.z[kDelta]}};
+    Terms t0{};
+    Mean k = derivative(x, joint_torque_Nm, u_fes, strength, &t0);  // substep 0's first stage
     const Jacobian a = jacobian(x, t0, strength, span_s);
 
-    // The mean: the first stage reuses t0 (shortcut 5).
+    // The mean: RK4 as rk4.hpp's, the stages in one loop over one
+    // out-of-line right-hand side (one copy of its code, not four); the
+    // first stage reuses t0 (shortcut 5). The sum k1 + 2 k2 + 2 k3 + k4 is
+    // formed in rk4_step's order.
     const std::uint32_t n = mean_substeps_ * ticks;
     const Scalar h = span_s / static_cast<Scalar>(n);
     const Scalar half_h = h / Scalar(2);
     const Scalar sixth_h = h / Scalar(6);
+    const Scalar stage_step[4] = {Scalar(0), half_h, half_h, h};
     for (std::uint32_t i = 0; i < n; ++i) {
-      const Mean k1 = i == 0 ? rhs(x, t0, joint_torque_Nm, u_fes, strength)
-                             : rhs(x, terms(x), joint_torque_Nm, u_fes, strength);
-      const Mean x2 = x + half_h * k1;
-      const Mean k2 = rhs(x2, terms(x2), joint_torque_Nm, u_fes, strength);
-      const Mean x3 = x + half_h * k2;
-      const Mean k3 = rhs(x3, terms(x3), joint_torque_Nm, u_fes, strength);
-      const Mean x4 = x + h * k3;
-      const Mean k4 = rhs(x4, terms(x4), joint_torque_Nm, u_fes, strength);
-      x = x + sixth_h * (k1 + Scalar(2) * k2 + Scalar(2) * k3 + k4);
+      Mean sum{};
+      for (int stage = 0; stage < 4; ++stage) {
+        if (i > 0 || stage > 0) {
+          k = derivative(stage == 0 ? x : x + stage_step[stage] * k, joint_torque_Nm, u_fes, strength, nullptr);
+        }
+        sum = stage == 0 ? k : (stage == 3 ? sum + k : sum + Scalar(2) * k);
+      }
+      x = x + sixth_h * sum;
     }
 
     covariance_update(s, a, span_s);
@@ -224,18 +230,21 @@ class FastFatigueEstimator {
 
   [[nodiscard]] int states() const noexcept { return with_disturbance_ ? kStates : kStates - 1; }
 
+  // ⌈dt / kMaxMeanStep_s⌉ (a tick 0.1 % of a step longer than a whole
+  // number of steps still takes that number), at least 1. No ceilf: the
+  // firmware links no libm for it.
   static std::uint32_t mean_substeps_for(Scalar dt_s) noexcept {
-    const Scalar steps = std::ceil(dt_s / Scalar(kMaxMeanStep_s) - Scalar(1e-6));
-    return steps < Scalar(1) ? 1u : static_cast<std::uint32_t>(steps);
+    const auto steps = static_cast<std::uint32_t>(dt_s / Scalar(kMaxMeanStep_s) + Scalar(0.999));
+    return steps < 1u ? 1u : steps;
   }
 
   // The four states RK4 moves (s and d are constant over a span).
   struct Mean {
     Scalar v[4];
-    friend Mean operator+(const Mean& a, const Mean& b) noexcept {
+    [[gnu::always_inline]] friend Mean operator+(const Mean& a, const Mean& b) noexcept {
       return {{a.v[0] + b.v[0], a.v[1] + b.v[1], a.v[2] + b.v[2], a.v[3] + b.v[3]}};
     }
-    friend Mean operator*(Scalar c, const Mean& a) noexcept {
+    [[gnu::always_inline]] friend Mean operator*(Scalar c, const Mean& a) noexcept {
       return {{c * a.v[0], c * a.v[1], c * a.v[2], c * a.v[3]}};
     }
   };
@@ -246,7 +255,7 @@ class FastFatigueEstimator {
     Scalar sin_psi;
     Scalar cos_psi;
   };
-  [[nodiscard]] Terms terms(const Mean& x) const noexcept {
+  [[nodiscard, gnu::always_inline]] Terms terms(const Mean& x) const noexcept {
     Terms t{};
     t.k.psi_rad = x.v[0] + m_.shank.theta_eq_rad;
     t.k.phi_rad = flexion_rad(m_.shank, x.v[0]);
@@ -261,8 +270,17 @@ class FastFatigueEstimator {
     return t;
   }
 
+  // terms and rhs at x, out of line: the RK4 stages share one copy of the
+  // exp and sin code; `keep` (if not null) receives the terms (shortcut 5).
+  [[gnu::noinline]] Mean derivative(const Mean& x, Scalar joint_torque_Nm, Scalar u_fes, Scalar strength,
+                                    Terms* keep) const noexcept {
+    const Terms t = terms(x);
+    if (keep != nullptr) *keep = t;
+    return rhs(x, t, joint_torque_Nm, u_fes, strength);
+  }
+
   // FatigueEstimator::rhs for θ, ω, α, δ, in the same order of operations.
-  [[nodiscard]] Mean rhs(const Mean& x, const Terms& t, Scalar joint_torque_Nm, Scalar u_fes,
+  [[nodiscard, gnu::always_inline]] Mean rhs(const Mean& x, const Terms& t, Scalar joint_torque_Nm, Scalar u_fes,
                          Scalar strength) const noexcept {
     const auto& d = m_.passive;
     const Scalar gravity = max_gravity_torque_Nm_ * t.sin_psi;
@@ -314,65 +332,69 @@ class FastFatigueEstimator {
 
   // P ← F P Fᵀ + Q Δt on the upper triangle; F's rows θ, ω dense, α: f22,
   // δ: f32, f33, s and d: identity (shortcut 2; shortcut 3 for column d).
+  // Only P'(i, j) with i <= j is formed: for j >= 2 row j of F has at most
+  // two entries, so the dense work is G = F P's rows θ and ω and the three
+  // entries P'(0..1, 0..1).
   void covariance_update(FastFatigueEstimatorState<Scalar>& s, const Jacobian& a, Scalar span_s) const noexcept {
     const int n = states();
     // H = A Δt / 2, then F = I + A Δt + (A Δt) H entry by entry.
     Scalar h1[kStates];
-    for (int j = 0; j < n; ++j) h1[j] = a.a1[j] * Scalar(0.5);
+    for (int j = 0; j < kStates; ++j) h1[j] = a.a1[j] * Scalar(0.5);
     const Scalar h01 = a.a01 * Scalar(0.5);
     const Scalar h22 = a.a22 * Scalar(0.5);
     const Scalar h32 = a.a32 * Scalar(0.5);
     const Scalar h33 = a.a33 * Scalar(0.5);
-    Scalar f0[kStates]{};
-    Scalar f1[kStates]{};
+    Scalar f0[kStates];
+    Scalar f1[kStates];
     f0[0] = a.a01 * h1[0] + Scalar(1);
     f0[1] = a.a01 + a.a01 * h1[1];
-    for (int j = 2; j < n; ++j) f0[j] = a.a01 * h1[j];
+    for (int j = 2; j < kStates; ++j) f0[j] = a.a01 * h1[j];
     f1[0] = a.a1[0] + a.a1[1] * h1[0];
     f1[1] = a.a1[1] + (a.a1[0] * h01 + a.a1[1] * h1[1]) + Scalar(1);
     f1[2] = a.a1[2] + ((a.a1[1] * h1[2] + a.a1[2] * h22) + a.a1[3] * h32);
     f1[3] = a.a1[3] + (a.a1[1] * h1[3] + a.a1[3] * h33);
-    for (int j = 4; j < n; ++j) f1[j] = a.a1[j] + a.a1[1] * h1[j];
+    for (int j = 4; j < kStates; ++j) f1[j] = a.a1[j] + a.a1[1] * h1[j];
     const Scalar f22 = a.a22 + a.a22 * h22 + Scalar(1);
     const Scalar f32 = a.a32 + (a.a32 * h22 + a.a33 * h32);
     const Scalar f33 = a.a33 + a.a33 * h33 + Scalar(1);
 
-    // G = F P (rows θ, ω, α, δ; rows s and d are P's own).
-    Scalar g[4][kStates];
+    // P in full (a local copy: plain strides), then G = F P: rows θ and ω
+    // dense, α and δ from F's two sparse rows, s and d P's own rows.
+    Scalar p[kStates][kStates];
+    for (int i = 0, idx = 0; i < kStates; ++i) {
+      for (int j = i; j < kStates; ++j, ++idx) {
+        p[i][j] = s.p[idx];
+        p[j][i] = s.p[idx];
+      }
+    }
+    Scalar g[kStates][kStates];
     for (int j = 0; j < n; ++j) {
       Scalar s0 = Scalar(0);
       Scalar s1 = Scalar(0);
       for (int k = 0; k < n; ++k) {
-        const Scalar pkj = s.p[fast_estimator_detail::packed(k, j)];
-        s0 += f0[k] * pkj;
-        s1 += f1[k] * pkj;
+        s0 += f0[k] * p[k][j];
+        s1 += f1[k] * p[k][j];
       }
       g[0][j] = s0;
       g[1][j] = s1;
-      const Scalar p2j = s.p[fast_estimator_detail::packed(kAlpha, j)];
-      g[2][j] = f22 * p2j;
-      g[3][j] = f32 * p2j + f33 * s.p[fast_estimator_detail::packed(kDelta, j)];
+      g[2][j] = f22 * p[kAlpha][j];
+      g[3][j] = f32 * p[kAlpha][j] + f33 * p[kDelta][j];
+      g[4][j] = p[kS][j];
+      g[5][j] = p[kDisturbance][j];
     }
-    // (G Fᵀ)_ij = Σ_k G_ik F_jk for j >= i: rows of F from above.
-    const auto g_row = [&](int i, int k) noexcept {
-      return i < 4 ? g[i][k] : s.p[fast_estimator_detail::packed(i, k)];
-    };
-    for (int i = 0; i < n; ++i) {
-      for (int j = i; j < n; ++j) {
-        Scalar v;
-        if (j == 0 || j == 1) {
-          const Scalar* fj = j == 0 ? f0 : f1;
-          v = Scalar(0);
-          for (int k = 0; k < n; ++k) v += g_row(i, k) * fj[k];
-        } else if (j == kAlpha) {
-          v = g_row(i, kAlpha) * f22;
-        } else if (j == kDelta) {
-          v = g_row(i, kAlpha) * f32 + g_row(i, kDelta) * f33;
-        } else {
-          v = g_row(i, j);
-        }
+    // P'(i, j) = Σ_k G(i, k) F(j, k), i <= j.
+    for (int i = 0; i < 2; ++i) {
+      for (int j = i; j < 2; ++j) {
+        const Scalar* fj = j == 0 ? f0 : f1;
+        Scalar v = Scalar(0);
+        for (int k = 0; k < n; ++k) v += g[i][k] * fj[k];
         s.p[upper(i, j)] = v;
       }
+    }
+    for (int i = 0; i < n; ++i) {
+      if (i <= kAlpha) s.p[upper(i, kAlpha)] = g[i][kAlpha] * f22;
+      if (i <= kDelta) s.p[upper(i, kDelta)] = g[i][kAlpha] * f32 + g[i][kDelta] * f33;
+      for (int j = std::max(i, static_cast<int>(kS)); j < n; ++j) s.p[upper(i, j)] = g[i][j];
     }
     // Q Δt: θ has none; δ's fatigue part scales with α̂ at the start.
     const Scalar alpha_start = s.z[kAlpha];

@@ -8,11 +8,11 @@
 // the sequence is the controller's.
 //
 // Tolerances, from fatigue_estimator_fast.hpp's analysis:
-//  - double: the fast form differs by its mean's RK4 steps only (5 ms against
-//    1 ms): a relative local error <= 2e-8 of each tick's change, which the
-//    filter's correction keeps from accumulating; bound μ̂ and d̂/(m g l_c)
-//    within 1e-6 (50x the per-tick figure: the filter's memory, its
-//    correction gain on δ times the angle error, is below 50 ticks' worth).
+//  - double: the fast form differs by its mean's RK4 step only (h = 10 ms
+//    against 1 ms): a relative local error <= ε = (15 h)^5/5! (6.3e-7) of
+//    each tick's change, which the filter's correction keeps from
+//    accumulating: bound μ̂ and d̂/(m g l_c) within 50 ε (the filter's
+//    memory of an angle error is below 50 ticks: its θ gain K0 >= 0.02).
 //  - float: both forms round at float's 6e-8; the reference float run itself
 //    is within 1e-4 of double (the issue's figure, estimator_test.cpp) and
 //    the firmware's fast float run must be within 1e-5 of the host float
@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <type_traits>
 #include <vector>
@@ -61,6 +62,7 @@ std::vector<Step> trace(const kneectl::ClosedLoopConfig<double>& cfg) {
 struct Gaps {
   double mu = 0, theta = 0, disturbance = 0, fatigue_std = 0;
   double mu_vs_double_reference = 0;
+  double min_theta_gain = 1;  // K0 = P00 / (P00 + R) before each correction
 };
 
 template <typename Scalar>
@@ -77,7 +79,12 @@ Gaps compare(double disturbance_noise, const std::vector<Step>& steps) {
   fast.reset(fs);
   const double limit = static_cast<double>(kneectl::disturbance_limit_Nm(model));
   Gaps g;
+  const double r = static_cast<double>(ecfg.angle_noise_rad) * static_cast<double>(ecfg.angle_noise_rad);
   for (const Step& k : steps) {
+    if (fs.started) {
+      const double p00 = static_cast<double>(fs.p[0]);
+      g.min_theta_gain = std::min(g.min_theta_gain, p00 / (p00 + r));
+    }
     ref.correct(rs, static_cast<Scalar>(k.theta_rad));
     fast.correct(fs, static_cast<Scalar>(k.theta_rad));
     if constexpr (std::is_same_v<Scalar, double>) {
@@ -104,14 +111,94 @@ void check(double disturbance_noise) {
               disturbance_noise, d.mu, d.theta, d.disturbance, d.fatigue_std);
   std::printf("  float: max |mu fast - ref| %.3g, theta %.3g rad, d/mgl %.3g, fatigue_std %.3g; fast float - ref double %.3g\n",
               f.mu, f.theta, f.disturbance, f.fatigue_std, f.mu_vs_double_reference);
-  EXPECT_LE(d.mu, 1e-6);
-  EXPECT_LE(d.disturbance, 1e-6);
+  const double h_s = 0.01 / static_cast<double>(kneectl::FastFatigueEstimator<double>(
+                                 kneectl::PlantParams<double>{}, kneectl::FatigueEstimatorConfig<double>{}, 0.01, 10)
+                                                   .mean_substeps());
+  const double epsilon = std::pow(15.0 * h_s, 5) / 120.0;
+  std::printf("  min K0 %.3g (>= 0.02: an angle error fades within 50 ticks)\n", d.min_theta_gain);
+  EXPECT_GE(d.min_theta_gain, 0.02);
+  EXPECT_LE(d.mu, 50.0 * epsilon);
+  EXPECT_LE(d.disturbance, 50.0 * epsilon);
   EXPECT_LE(f.mu, 1e-5);
   EXPECT_LE(f.mu_vs_double_reference, 1e-4);
 }
 
 TEST(FastFatigueEstimator, FollowsTheReferenceTickByTick) { check(0.0); }
 TEST(FastFatigueEstimator, FollowsTheReferenceWithTheDisturbanceState) { check(0.14); }
+
+// The estimator targets (issue 15, tests/regression/fatigue_estimator_test.cpp
+// for the reference in double) for the fast form in float, the firmware's
+// arithmetic: a float closed loop gives the (noisy) samples and commands,
+// the fast form is fed them, and its μ̂ and ŝ are held to the true patient.
+// Thresholds from the issue: nominal <= 1e-4 over the run; tired and 20 %
+// weaker <= 0.015 after 10 s; with 0.1° of sensor noise <= 0.03; ŝ within
+// 2 % of 0.8 after 10 s of stimulation.
+struct NoisyPath : kneectl::PerfectPath<float> {
+  float noise_rad = 0.0f;
+  std::uint64_t lcg = 0x853c49e6748fea9bull;
+  std::vector<float> sensed;
+  kneectl::SensorSample<float> sense(std::uint64_t tick, const kneectl::PlantState<float>& x) noexcept {
+    kneectl::SensorSample<float> sample = kneectl::PerfectPath<float>::sense(tick, x);
+    // Approximately normal: the sum of 12 uniforms in [0, 1) less 6 has σ 1.
+    double sum = -6.0;
+    for (int i = 0; i < 12; ++i) {
+      lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+      sum += static_cast<double>(lcg >> 11) * 0x1.0p-53;
+    }
+    sample.theta_rad += noise_rad * static_cast<float>(sum);
+    sensed.push_back(sample.theta_rad);
+    return sample;
+  }
+};
+
+struct FloatTargets {
+  double max_gap = 0, max_gap_from_10s = 0, strength_after_10s_stim = -1;
+};
+
+FloatTargets fast_float_targets(const kneectl::ClosedLoopConfig<float>& cfg, float noise_deg) {
+  kneectl::ClosedLoop<float> loop(cfg);
+  NoisyPath path;
+  path.noise_rad = noise_deg * 3.14159265f / 180.0f;
+  std::vector<Step> steps;
+  std::vector<double> mu;
+  kneectl::Rk4Stepper<float> rk4{10};
+  loop.run(rk4, [&](const kneectl::TickRecord<float>& rec) {
+    steps.push_back({0.0, rec.command.motor_torque_Nm, rec.command.u_fes, rec.command.fatigue_estimate});
+    mu.push_back(static_cast<double>(kneectl::fatigue_of(rec.state)));
+  }, path);
+  EXPECT_EQ(path.sensed.size(), steps.size());
+  const float dt = 1.0f / cfg.controller.rate_hz;
+  const kneectl::FastFatigueEstimator<float> fast(cfg.controller.model, cfg.controller.estimator, dt, 10);
+  kneectl::FastFatigueEstimatorState<float> fs{};
+  fast.reset(fs);
+  FloatTargets t;
+  double stimulated_s = 0.0;
+  for (std::size_t k = 0; k < steps.size() && k < path.sensed.size(); ++k) {
+    fast.correct(fs, path.sensed[k]);
+    const double gap = std::fabs(mu[k] - static_cast<double>(fs.fatigue()));
+    t.max_gap = std::max(t.max_gap, gap);
+    if (static_cast<double>(k) * static_cast<double>(dt) >= 10.0) t.max_gap_from_10s = std::max(t.max_gap_from_10s, gap);
+    if (stimulated_s >= 10.0 - 1e-6 && t.strength_after_10s_stim < 0) t.strength_after_10s_stim = fs.strength();
+    if (steps[k].u_fes > 0.0) stimulated_s += static_cast<double>(dt);
+    fast.predict(fs, static_cast<float>(steps[k].torque_Nm), static_cast<float>(steps[k].u_fes));
+  }
+  return t;
+}
+
+TEST(FastFatigueEstimator, MeetsTheEstimatorTargetsInFloat) {
+  kneectl::ClosedLoopConfig<float> nominal{};
+  nominal.fatigue_source = kneectl::FatigueSource::estimator;
+  const FloatTargets n = fast_float_targets(nominal, 0.0f);
+  const FloatTargets tired = fast_float_targets(tired_weaker<float>(0.0), 0.0f);
+  const FloatTargets noisy = fast_float_targets(tired_weaker<float>(0.0), 0.1f);
+  std::printf("fast form, float: nominal max|mu - mu_hat| %.3g; tired+weaker %.4f after 10 s, strength %.4f; "
+              "with 0.1 deg noise %.4f\n",
+              n.max_gap, tired.max_gap_from_10s, tired.strength_after_10s_stim, noisy.max_gap_from_10s);
+  EXPECT_LE(n.max_gap, 1e-4);
+  EXPECT_LE(tired.max_gap_from_10s, 0.015);
+  EXPECT_LE(noisy.max_gap_from_10s, 0.03);
+  EXPECT_NEAR(tired.strength_after_10s_stim / 0.8, 1.0, 0.02);
+}
 
 // Its shortcuts keep P exactly symmetric by construction (one triangle) and
 // the state trivially copyable and smaller than the reference's.
@@ -120,7 +207,10 @@ TEST(FastFatigueEstimator, StateIsSmallAndPlain) {
   static_assert(sizeof(kneectl::FastFatigueEstimatorState<float>) < sizeof(kneectl::FatigueEstimatorState<float>));
   const kneectl::FastFatigueEstimator<double> fast(kneectl::PlantParams<double>{},
                                                    kneectl::FatigueEstimatorConfig<double>{}, 0.01, 10);
-  EXPECT_EQ(fast.mean_substeps(), 2u);  // 10 ms in steps of at most 5 ms
+  EXPECT_EQ(fast.mean_substeps(), 1u);  // 10 ms in steps of at most 10 ms
+  const kneectl::FastFatigueEstimator<double> at_50_hz(kneectl::PlantParams<double>{},
+                                                       kneectl::FatigueEstimatorConfig<double>{}, 0.02, 10);
+  EXPECT_EQ(at_50_hz.mean_substeps(), 2u);
 }
 
 }  // namespace

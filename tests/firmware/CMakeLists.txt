@@ -208,6 +208,24 @@ function(fw_matches_paper figures_test trace_test output fixture)
   set_tests_properties(${trace_test} PROPERTIES FIXTURES_REQUIRED "${fixture};firmware_paper_output")
 endfunction()
 
+# fw_bench_matches_host(NAME CONFIG config BLOB blob BENCH record FIXTURE f [SETS k=v ...]):
+# fw_rt_bench with a parameter block and a bench patient record on QEMU
+# (NAME_qemu), and its samples against the host float run of CONFIG with the
+# SETS overrides (NAME_matches_host_float: params_blob_test --compare-run).
+# Appends both to fw_rt_blob_tests.
+function(fw_bench_matches_host name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "CONFIG;BLOB;BENCH;FIXTURE" "SETS")
+  set(output ${CMAKE_CURRENT_BINARY_DIR}/${name}_output.txt)
+  fw_qemu_test(${name}_qemu
+    ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_bench.elf OUTPUT ${output} STATUS 0 ICOUNT BLOB ${arg_BLOB} BENCH ${arg_BENCH}
+    TEXTS "bench patient: the record's|rt run ok|rt_overruns 0")
+  set_tests_properties(${name}_qemu PROPERTIES FIXTURES_REQUIRED ${arg_FIXTURE} FIXTURES_SETUP ${name}_output
+                       TIMEOUT 300)
+  add_test(NAME ${name}_matches_host_float COMMAND params_blob_test --compare-run ${arg_CONFIG} ${output} ${arg_SETS})
+  set_tests_properties(${name}_matches_host_float PROPERTIES FIXTURES_REQUIRED ${name}_output)
+  set(fw_rt_blob_tests ${fw_rt_blob_tests} ${name}_qemu ${name}_matches_host_float PARENT_SCOPE)
+endfunction()
+
 fw_qemu_test(firmware_paper_qemu
   ELF ${KNEECTL_FW_ELF} OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/fw_paper_output.txt STATUS 0
   TEXTS "kneectl-figures-end")
@@ -239,9 +257,13 @@ add_test(NAME firmware_no_heap_no_double
 # Issue 24 (the firmware starts through kneectl_init_with_options(), block
 # v2) left the options' C paths out of the firmware (KNEECTL_C_OPTION_PATHS=0):
 # 26,872 B / 776 B; the product image 33,776 B -> 34,264 B. Budgets unchanged.
+# Issue 24 built the fatigue estimator in (its firmware-grade form, the
+# firmware at -Os): 27,432 B / 1,032 B. The budgets become the issue's, 28 KiB
+# of flash and 2 KiB of static RAM. Without the estimator
+# (-DKNEECTL_FW_ESTIMATOR=OFF) the image is smaller still.
 add_test(NAME firmware_controller_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_CTRL_ELF} -DOBJECT=${KNEECTL_FW_CAPI_LIB}
-          -DFLASH_BUDGET=28672 -DRAM_BUDGET=1024 -P ${fw_dir}/size_report.cmake)
+          -DFLASH_BUDGET=28672 -DRAM_BUDGET=2048 -P ${fw_dir}/size_report.cmake)
 
 set_tests_properties(firmware_paper_qemu firmware_matches_host firmware_ctrl_only_qemu
   firmware_exit_status_propagates firmware_no_heap_no_double firmware_controller_size
@@ -283,17 +305,37 @@ fw_qemu_test(firmware_rt_hardfault_safe_state
 # instructions, bound 1,200 (+25 %); supervisor alone 153, bound 200 (+30 %);
 # whole SysTick handler of fw_rt_default 1,082, bound 1,500 (+39 %, room for
 # a HAL that does more than this one). The issue's target, 5,000, is checked
-# as well.
+# as well. Issue 24's -Os (for the flash budget with the estimator built in)
+# took the observer's tick to 1,456 and the handler to 1,583: bounds 1,800
+# and 2,000 (+24 %, +26 %); the supervisor, 182, keeps 200.
 fw_qemu_test(firmware_rt_cost_qemu
   ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_cost.elf OUTPUT ${fw_rt_out}/fw_rt_cost_output.txt STATUS 0 ICOUNT
   TEXTS "rt run ok|rt_sup_max_counts")
 set_tests_properties(firmware_rt_cost_qemu PROPERTIES FIXTURES_SETUP firmware_rt_cost_output TIMEOUT 300)
 add_test(NAME firmware_rt_instructions_per_tick
   COMMAND ${CMAKE_COMMAND} "-DOUTPUTS=${fw_rt_out}/fw_rt_default_output.txt$<SEMICOLON>${fw_rt_out}/fw_rt_cost_output.txt"
-          -DICOUNT_SHIFT=${fw_icount_shift} "-DBOUNDS=ctrl=1200$<SEMICOLON>sup=200$<SEMICOLON>isr=1500" -DTARGET=5000
+          -DICOUNT_SHIFT=${fw_icount_shift} "-DBOUNDS=ctrl=1800$<SEMICOLON>sup=200$<SEMICOLON>isr=2000" -DTARGET=5000
           -P ${fw_dir}/icount_report.cmake)
 set_tests_properties(firmware_rt_instructions_per_tick PROPERTIES
   FIXTURES_REQUIRED "firmware_rt_output;firmware_rt_cost_output")
+# Issue 24: the supervised tick with μ̂ from the fatigue estimator (its
+# firmware-grade form): worst 4,371 instructions, mean 4,357; the whole
+# handler 4,702. The bound is the issue's budget, 5,000 (its stretch is
+# 3,000), on the supervised tick and on the handler.
+set(fw_rt_estimator_tests)
+if(KNEECTL_FW_ESTIMATOR)
+  fw_qemu_test(firmware_rt_cost_estimator_qemu
+    ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_cost_estimator.elf OUTPUT ${fw_rt_out}/fw_rt_cost_estimator_output.txt STATUS 0
+    ICOUNT TEXTS "rt run ok|rt_overruns 0|rt_ctrl_max_counts")
+  set_tests_properties(firmware_rt_cost_estimator_qemu PROPERTIES FIXTURES_SETUP firmware_rt_cost_estimator_output
+                       TIMEOUT 300)
+  add_test(NAME firmware_rt_estimator_instructions_per_tick
+    COMMAND ${CMAKE_COMMAND} -DOUTPUTS=${fw_rt_out}/fw_rt_cost_estimator_output.txt -DICOUNT_SHIFT=${fw_icount_shift}
+            "-DBOUNDS=ctrl=5000$<SEMICOLON>isr=5000" -DTARGET=5000 -P ${fw_dir}/icount_report.cmake)
+  set_tests_properties(firmware_rt_estimator_instructions_per_tick PROPERTIES
+    FIXTURES_REQUIRED firmware_rt_cost_estimator_output)
+  set(fw_rt_estimator_tests firmware_rt_cost_estimator_qemu firmware_rt_estimator_instructions_per_tick)
+endif()
 
 # The product image: no semihosting instruction, its flash and RAM. Budgets
 # from the measurement at issue 14 (flash 28,344 B, static RAM 2,892 B),
@@ -338,16 +380,21 @@ if(TARGET knee_sim)
   # block (params_blob_test --compare-run). Without the estimator in the
   # firmware the block is refused by its own code, outputs off, no tick.
   if(KNEECTL_FW_ESTIMATOR)
-    fw_qemu_test(firmware_rt_tired_patient_qemu
-      ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_bench.elf OUTPUT ${fw_rt_out}/fw_rt_tired_output.txt STATUS 0 ICOUNT
-      BLOB ${fw_blob_dir}/tired_patient_fw.bin BENCH ${fw_blob_dir}/tired_patient_bench.bin
-      TEXTS "bench patient: the record's|rt run ok|rt_overruns 0")
-    set_tests_properties(firmware_rt_tired_patient_qemu PROPERTIES FIXTURES_REQUIRED fw_tired_blob
-                         FIXTURES_SETUP firmware_rt_tired_output TIMEOUT 300)
-    add_test(NAME firmware_rt_tired_patient_matches_host_float
-      COMMAND params_blob_test --compare-run ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml ${fw_rt_out}/fw_rt_tired_output.txt)
-    set_tests_properties(firmware_rt_tired_patient_matches_host_float PROPERTIES FIXTURES_REQUIRED firmware_rt_tired_output)
-    list(APPEND fw_rt_blob_tests firmware_rt_tired_patient_qemu firmware_rt_tired_patient_matches_host_float)
+    fw_bench_matches_host(firmware_rt_tired_patient CONFIG ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml
+      BLOB ${fw_blob_dir}/tired_patient_fw.bin BENCH ${fw_blob_dir}/tired_patient_bench.bin FIXTURE fw_tired_blob)
+    # The paper run with μ̂ from the estimator (the firmware's fast form)
+    # against the host float run (the reference form): μ̂ within 1e-5.
+    add_test(NAME params_blob_export_paper_estimator_fw
+      COMMAND knee_sim --config ${PROJECT_SOURCE_DIR}/config/paper.yaml --set controller.fatigue_source=estimator
+              --export-params ${fw_blob_dir}/paper_estimator_fw.bin)
+    add_test(NAME params_blob_bench_paper
+      COMMAND params_blob_test --write-bench ${PROJECT_SOURCE_DIR}/config/paper.yaml ${fw_blob_dir}/paper_bench.bin)
+    set_tests_properties(params_blob_export_paper_estimator_fw params_blob_bench_paper PROPERTIES
+                         FIXTURES_SETUP fw_paper_estimator_blob)
+    fw_bench_matches_host(firmware_rt_paper_estimator CONFIG ${PROJECT_SOURCE_DIR}/config/paper.yaml
+      BLOB ${fw_blob_dir}/paper_estimator_fw.bin BENCH ${fw_blob_dir}/paper_bench.bin FIXTURE fw_paper_estimator_blob
+      SETS controller.fatigue_source=estimator)
+    list(APPEND fw_rt_blob_tests params_blob_export_paper_estimator_fw params_blob_bench_paper)
   else()
     fw_qemu_test(firmware_rt_refuses_no_estimator
       ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt.elf OUTPUT ${fw_rt_out}/fw_rt_no_estimator_output.txt STATUS 5 ICOUNT
@@ -356,21 +403,24 @@ if(TARGET knee_sim)
     set_tests_properties(firmware_rt_refuses_no_estimator PROPERTIES FIXTURES_REQUIRED fw_tired_blob)
     list(APPEND fw_rt_blob_tests firmware_rt_refuses_no_estimator)
   endif()
+  # A bench record is used only whole (magic, CRC-32, substeps and length in
+  # range; bench_patient.hpp): one flipped byte and the bench runs the
+  # paper's patient instead, and says so.
+  add_test(NAME params_blob_bench_corrupted
+    COMMAND params_blob_test --corrupt-bench ${fw_blob_dir}/tired_patient_bench.bin ${fw_blob_dir}/tired_patient_bench_bad.bin)
+  set_tests_properties(params_blob_bench_corrupted PROPERTIES FIXTURES_REQUIRED fw_tired_blob FIXTURES_SETUP fw_bad_bench)
+  fw_qemu_test(firmware_rt_bench_refuses_corrupted_record
+    ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_bench.elf OUTPUT ${fw_rt_out}/fw_rt_bad_bench_output.txt STATUS 0 ICOUNT
+    BLOB ${fw_blob_dir}/tired_patient_observer.bin BENCH ${fw_blob_dir}/tired_patient_bench_bad.bin
+    TEXTS "bench patient: the paper's|rt run ok")
+  set_tests_properties(firmware_rt_bench_refuses_corrupted_record PROPERTIES FIXTURES_REQUIRED "fw_tired_blob;fw_bad_bench")
+  list(APPEND fw_rt_blob_tests params_blob_bench_corrupted firmware_rt_bench_refuses_corrupted_record)
   # The same bench with the observer (no estimator needed): the block's v2
   # path and the bench's tired patient reproduce the host float run in any
   # firmware.
-  fw_qemu_test(firmware_rt_tired_patient_observer_qemu
-    ELF ${KNEECTL_FW_BINARY_DIR}/fw_rt_bench.elf OUTPUT ${fw_rt_out}/fw_rt_tired_observer_output.txt STATUS 0 ICOUNT
-    BLOB ${fw_blob_dir}/tired_patient_observer.bin BENCH ${fw_blob_dir}/tired_patient_bench.bin
-    TEXTS "bench patient: the record's|rt run ok|rt_overruns 0")
-  set_tests_properties(firmware_rt_tired_patient_observer_qemu PROPERTIES FIXTURES_REQUIRED fw_tired_blob
-                       FIXTURES_SETUP firmware_rt_tired_observer_output TIMEOUT 300)
-  add_test(NAME firmware_rt_tired_patient_observer_matches_host_float
-    COMMAND params_blob_test --compare-run ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml
-            ${fw_rt_out}/fw_rt_tired_observer_output.txt controller.fatigue_source=observer)
-  set_tests_properties(firmware_rt_tired_patient_observer_matches_host_float PROPERTIES
-                       FIXTURES_REQUIRED firmware_rt_tired_observer_output)
-  list(APPEND fw_rt_blob_tests firmware_rt_tired_patient_observer_qemu firmware_rt_tired_patient_observer_matches_host_float)
+  fw_bench_matches_host(firmware_rt_tired_patient_observer CONFIG ${PROJECT_SOURCE_DIR}/config/tired_patient.yaml
+    BLOB ${fw_blob_dir}/tired_patient_observer.bin BENCH ${fw_blob_dir}/tired_patient_bench.bin FIXTURE fw_tired_blob
+    SETS controller.fatigue_source=observer)
 endif()
 # No block at all (an empty sector): refused as "magic".
 fw_qemu_test(firmware_rt_refuses_missing_blob
@@ -378,7 +428,7 @@ fw_qemu_test(firmware_rt_refuses_missing_blob
   TEXTS "params refused: magic|hal_actuators enabled 0 torque_Nm 0.000000|rt_ticks 0")
 list(APPEND fw_rt_blob_tests firmware_rt_refuses_missing_blob)
 
-set_tests_properties(${fw_rt_blob_tests} firmware_rt_paper_qemu firmware_rt_matches_host firmware_rt_same_bits_as_main_loop
+set_tests_properties(${fw_rt_blob_tests} ${fw_rt_estimator_tests} firmware_rt_paper_qemu firmware_rt_matches_host firmware_rt_same_bits_as_main_loop
   firmware_rt_watchdog_safe_state firmware_rt_product_watchdog_reset_stays_safe firmware_rt_overrun_counted firmware_rt_hardfault_safe_state firmware_rt_cost_qemu
   firmware_rt_instructions_per_tick firmware_rt_product_no_semihosting firmware_rt_product_size
   firmware_rt_no_heap_no_double PROPERTIES LABELS firmware)

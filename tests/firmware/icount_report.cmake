@@ -10,11 +10,8 @@
 #   cmake -DOUTPUTS="a.txt;b.txt" -DICOUNT_SHIFT=7 -DBOUNDS="ctrl=1200;isr=1500;sup=200" -DTARGET=5000 -P icount_report.cmake
 # Each bound applies to the worst tick of rt_<name>_max_counts (the first
 # output that has it); every worst tick must also be within TARGET.
-foreach(var OUTPUTS ICOUNT_SHIFT BOUNDS TARGET)
-  if(NOT DEFINED ${var})
-    message(FATAL_ERROR "icount_report.cmake: -D${var}= is required")
-  endif()
-endforeach()
+include(${CMAKE_CURRENT_LIST_DIR}/require_vars.cmake)
+kneectl_require_vars(icount_report.cmake OUTPUTS ICOUNT_SHIFT BOUNDS TARGET)
 set(text "")
 foreach(f IN LISTS OUTPUTS)
   if(NOT EXISTS "${f}")

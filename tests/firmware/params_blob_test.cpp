@@ -19,6 +19,9 @@
 //                                         the host float run of CONFIG's block
 //                                         (the C API on the bench's plant)
 //                                         against fw_rt_bench's samples
+//   params_blob_test --corrupt-bench IN OUT
+//                                         IN (a bench record) with one byte
+//                                         flipped, so its CRC fails
 // Exit 0 when every check holds, 1 otherwise, 2 on usage or I/O errors.
 #include <bit>
 #include <cmath>
@@ -432,6 +435,11 @@ bool bench_of(const kneectl::Scenario& s, kneectl_fw::BenchPatient& out, std::st
   kneectl_default_options(&out.options);
   kneectl::c_fields::to_c(k, out.params);
   kneectl::c_fields::to_c(k, out.options);
+  out.crc32 = kneectl_fw::bench_crc32(out);
+  if (!kneectl_fw::bench_record_valid(out)) {
+    why = "the bench cannot run this scenario (substeps or duration out of the record's range)";
+    return false;
+  }
   return true;
 }
 
@@ -576,6 +584,13 @@ int main(int argc, char** argv) {
     if (mode == "--check-export" && argc >= 4) return check_export(argv[2], argv[3]);
     if (mode == "--write-bench" && argc >= 4) return write_bench(argv[2], argv[3]);
     if (mode == "--compare-run" && argc >= 4) return compare_run(argv[2], argv[3]);
+    // A record with one byte of its plant flipped: its CRC no longer holds.
+    if (mode == "--corrupt-bench" && argc == 4) {
+      Bytes b;
+      if (!read_file(argv[2], b) || b.size() < 64) return 2;
+      b[40] = static_cast<unsigned char>(b[40] ^ 0x10u);
+      return write_file(argv[3], b) ? 0 : 2;
+    }
     if (mode == "--make-bad" && argc == 5) {
       Bytes b;
       if (!read_file(argv[3], b) || !make_bad(argv[2], b) || !write_file(argv[4], b)) {
@@ -590,7 +605,7 @@ int main(int argc, char** argv) {
   }
   std::fprintf(stderr,
                "usage: %s [--check-export BLOB CONFIG | --make-bad KIND IN OUT | --write-bench CONFIG OUT | "
-               "--compare-run CONFIG FW_OUTPUT]\n",
+               "--compare-run CONFIG FW_OUTPUT | --corrupt-bench IN OUT]\n",
                argv[0]);
   return 2;
 }

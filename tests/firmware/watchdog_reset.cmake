@@ -5,11 +5,8 @@
 # the outputs off). The image never ends by itself: QEMU is stopped by the
 # timeout, which is expected.
 #   cmake -DQEMU=… -DELF=… -DLOG=… -DICOUNT_SHIFT=7 [-DSECONDS=5] -P watchdog_reset.cmake
-foreach(var QEMU ELF LOG ICOUNT_SHIFT)
-  if(NOT DEFINED ${var})
-    message(FATAL_ERROR "watchdog_reset.cmake: -D${var}= is required")
-  endif()
-endforeach()
+include(${CMAKE_CURRENT_LIST_DIR}/require_vars.cmake)
+kneectl_require_vars(watchdog_reset.cmake QEMU ELF LOG ICOUNT_SHIFT)
 if(NOT DEFINED SECONDS)
   set(SECONDS 5)
 endif()

@@ -10,11 +10,13 @@
 // Both sides are little-endian with the layout kneectl_c.cpp asserts.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "kneectl/closed_loop.hpp"
 #include "kneectl/kneectl.h"
 #include "kneectl/kneectl_fields.hpp"
+#include "kneectl/params_blob.h"
 
 namespace kneectl_fw {
 
@@ -27,7 +29,25 @@ struct BenchPatient {
   float initial_state[4];        // the PlantState vector: θ, ω, α, 1 − μ (state_index)
   kneectl_params params;
   kneectl_options options;
+  std::uint32_t crc32;  // kneectl_crc32 of every byte before it
 };
+
+// What a record may ask of the bench: RK4 steps per tick and a run length
+// the bench can do within a test's time (an hour at 100 Hz).
+inline constexpr std::uint32_t bench_max_substeps = 100;
+inline constexpr std::uint32_t bench_max_duration_ticks = 360000;
+
+inline std::uint32_t bench_crc32(const BenchPatient& b) noexcept {
+  return kneectl_crc32(0, &b, offsetof(BenchPatient, crc32));
+}
+
+// A record is used only whole and in range: its magic, its CRC, its
+// substeps in [1, bench_max_substeps] and its length within
+// bench_max_duration_ticks (anything else: the paper's patient).
+inline bool bench_record_valid(const BenchPatient& b) noexcept {
+  return b.magic == bench_patient_magic && b.crc32 == bench_crc32(b) && b.params.observer.substeps >= 1u &&
+         b.params.observer.substeps <= bench_max_substeps && b.duration_ticks <= bench_max_duration_ticks;
+}
 
 // The plant a record describes.
 inline kneectl::PlantParams<float> bench_plant(const BenchPatient& b) noexcept {
