@@ -167,7 +167,7 @@ if(KNEECTL_FW_ESTIMATOR)
                                                           KNEECTL_FW_ESTIMATOR_TICK)
 endif()
 if(KNEECTL_FW_ESTIMATOR)
-  # The estimator's parts timed one by one (docs/firmware.md section 8).
+  # The estimator's parts timed one by one (docs/firmware.md section 11).
   kneectl_fw_executable(fw_estimator_parts src/estimator_parts_main.cpp src/hal_none.cpp)
 endif()
 kneectl_fw_executable(fw_rt_hang ${KNEECTL_FW_RT_SOURCES})

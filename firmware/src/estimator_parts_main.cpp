@@ -1,5 +1,5 @@
 // The firmware-grade fatigue estimator's parts, each timed on its own under
-// QEMU -icount (issue 24; docs/firmware.md section 8): correct(), predict()
+// QEMU -icount (issue 24; docs/firmware.md section 11): correct(), predict()
 // over one tick, and predict() over two ticks, whose difference is one more
 // RK4 substep of the mean (predict spans ticks with one covariance step and
 // as many mean steps as ticks). On the paper model with the default tuning,

@@ -75,12 +75,15 @@ if(TARGET knee_sim)
       list(APPEND fw_blob_config_tests params_blob_export_${name} params_blob_roundtrip_${name})
     endif()
   endforeach()
-  # A config the C API refuses in float: one error line naming the C field.
+  # A config valid in double that the C API refuses in float: an angle noise
+  # of 1e-44° is > 0 in double and 0 in float. One error line naming the C
+  # field, from the float check itself.
   add_test(NAME params_blob_export_refuses_float_invalid
     COMMAND ${CMAKE_COMMAND} -DKNEE_SIM=$<TARGET_FILE:knee_sim> -DCONFIG=${PROJECT_SOURCE_DIR}/config/paper.yaml
-            -DOUT=${fw_blob_dir}/refused_observer.bin
-            "-DSETS=controller.fatigue_observer.fatigue_tau_s=20"
-            -DKEY=controller.fatigue_observer -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
+            -DOUT=${fw_blob_dir}/refused_float.bin
+            "-DSETS=controller.fatigue_source=estimator|controller.estimator.angle_noise_deg=1e-44"
+            "-DKEY=in float, the C API refuses options.estimator.angle_noise_rad"
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/export_refused.cmake)
   list(APPEND fw_blob_config_tests params_blob_export_refuses_float_invalid)
   # The firmware bench's tired patient (issue 24): its block (fixture
   # fw_tired_blob) and the record of its plant.

@@ -6,7 +6,7 @@
 //   same run status and tick count, same mode sequence with every switch
 //   within 1 tick, RMS error within 0.05°, fatigue band (min and max over
 //   t ≥ 30 s) and final fatigue within 1e-3, the C API run on the target
-//   bit-identical to the C++ run there, the controller within its 768 B.
+//   bit-identical to the C++ run there, the controller within its 1,024 B.
 // With --same-trace A B (issue 14): two firmware outputs (e.g. the run in
 // main and the run through the SysTick interrupt path) must have the same
 // trace_crc32 over all trace_ticks, i.e. the same bits at every tick, and the
@@ -31,7 +31,9 @@ namespace {
 constexpr double switch_tolerance_ticks = 1;
 constexpr double rms_tolerance_deg = 0.05;
 constexpr double fatigue_tolerance = 1e-3;
-constexpr std::uint64_t controller_budget_bytes = 768;
+// HybridController<float> with the firmware-grade estimator built in (issue
+// 24; 768 B without it): KNEECTL_CONTROLLER_STORAGE_BYTES in firmware/CMakeLists.txt.
+constexpr std::uint64_t controller_budget_bytes = 1024;
 
 template <typename Scalar>
 kneectl_fw::PaperFigures<Scalar> run_paper() {
