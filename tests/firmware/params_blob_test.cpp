@@ -18,11 +18,14 @@
 //   params_blob_test --compare-run CONFIG FW_OUTPUT
 //                                         the host float run of CONFIG's block
 //                                         (the C API on the bench's plant)
-//                                         against fw_rt_bench's samples
+//                                         against fw_rt_bench's samples, and
+//                                         the host double run against the
+//                                         host float run
 //   params_blob_test --corrupt-bench IN OUT
 //                                         IN (a bench record) with one byte
 //                                         flipped, so its CRC fails
 // Exit 0 when every check holds, 1 otherwise, 2 on usage or I/O errors.
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -38,6 +41,7 @@
 
 #include "capi/params_export.hpp"
 #include "config/config_loader.hpp"
+#include "kneectl/closed_loop.hpp"
 #include "kneectl/kneectl.h"
 #include "kneectl/kneectl_fields.hpp"
 #include "kneectl/params_blob.h"
@@ -509,9 +513,11 @@ bool host_run(const kneectl::Scenario& s, std::vector<Sample>& out, std::uint32_
   return true;
 }
 
-// The issue's accuracy figure for QEMU float against host float μ̂, and
+// The issue's accuracy figures for QEMU float against host float μ̂ and host
+// float against host double, and
 // issue 6's angle tolerance (0.05°) for θ; the same modes at every sample.
 constexpr double mu_tolerance = 1e-5;
+constexpr double float_double_mu_tolerance = 1e-4;  // the issue's host float against host double
 constexpr double theta_tolerance_rad = 0.05 * 3.14159265358979323846 / 180.0;
 
 int compare_run(const char* config_path, const char* fw_output) {
@@ -558,9 +564,28 @@ int compare_run(const char* config_path, const char* fw_output) {
   }
   check(same_ticks_modes == host.size() && switches > 0,
         "the same mode at every sample, every switch at the same tick (" + std::to_string(switches) + " switches)");
+  // The host double run of the scenario (the reference estimator, the same
+  // plant): host float against it within the issue's 1e-4, at the samples'
+  // ticks.
+  std::vector<double> double_mu;
+  {
+    kneectl::ClosedLoop<double> loop(s.loop);
+    const auto r = loop.run([&](const kneectl::TickRecord<double>& rec) {
+      double_mu.push_back(rec.command.fatigue_estimate);
+    });
+    check(r.status == kneectl::RunStatus::completed, "the host double run completes");
+  }
+  double max_mu_double = 0;
+  for (const Sample& h : host) {
+    if (h.tick < double_mu.size())
+      max_mu_double = std::max(max_mu_double, std::fabs(static_cast<double>(h.mu) - double_mu[h.tick]));
+  }
   char buf[160];
   std::snprintf(buf, sizeof buf, "max |mu_hat QEMU - host float| = %.3g <= %.0e", max_mu, mu_tolerance);
   check(max_mu <= mu_tolerance, buf);
+  std::snprintf(buf, sizeof buf, "max |mu_hat host float - host double| = %.3g <= %.0e", max_mu_double,
+                float_double_mu_tolerance);
+  check(!double_mu.empty() && max_mu_double <= float_double_mu_tolerance, buf);
   std::snprintf(buf, sizeof buf, "max |theta QEMU - host float| = %.3g rad <= %.3g (0.05 deg)", max_theta,
                 theta_tolerance_rad);
   check(max_theta <= theta_tolerance_rad, buf);
