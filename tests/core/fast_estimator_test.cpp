@@ -38,14 +38,15 @@ struct Step {
 
 template <typename Scalar>
 kneectl::ClosedLoopConfig<Scalar> tired_weaker(double disturbance_noise) {
+  // The patient of estimator_test.cpp (T_f 18 s, T_r 70 s, eq 3 x 0.8); the
+  // controller's model stays the paper's.
   kneectl::ClosedLoopConfig<Scalar> cfg{};
   cfg.fatigue_source = kneectl::FatigueSource::estimator;
   cfg.controller.estimator.disturbance_noise_Nm_per_sqrt_s = static_cast<Scalar>(disturbance_noise);
-  cfg.plant.muscle.dynamics.fatigue_tau_s = Scalar(18);
-  cfg.plant.muscle.dynamics.recovery_tau_s = Scalar(70);
-  cfg.plant.muscle.c0 *= Scalar(0.8);
-  cfg.plant.muscle.c1 *= Scalar(0.8);
-  cfg.plant.muscle.c2 *= Scalar(0.8);
+  kneectl::MuscleParams<Scalar>& patient = cfg.plant.muscle;
+  patient.dynamics.fatigue_tau_s = Scalar(18);
+  patient.dynamics.recovery_tau_s = Scalar(70);
+  for (Scalar* c : {&patient.c0, &patient.c1, &patient.c2}) *c *= Scalar(0.8);
   return cfg;
 }
 

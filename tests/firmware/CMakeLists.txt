@@ -337,7 +337,12 @@ if(KNEECTL_FW_ESTIMATOR)
             "-DBOUNDS=ctrl=5000$<SEMICOLON>isr=5000" -DTARGET=5000 -P ${fw_dir}/icount_report.cmake)
   set_tests_properties(firmware_rt_estimator_instructions_per_tick PROPERTIES
     FIXTURES_REQUIRED firmware_rt_cost_estimator_output)
-  set(fw_rt_estimator_tests firmware_rt_cost_estimator_qemu firmware_rt_estimator_instructions_per_tick)
+  # The estimator's parts timed one by one (docs/firmware.md section 11): it runs.
+  fw_qemu_test(firmware_estimator_parts_qemu
+    ELF ${KNEECTL_FW_BINARY_DIR}/fw_estimator_parts.elf OUTPUT ${fw_rt_out}/fw_estimator_parts_output.txt STATUS 0
+    ICOUNT TEXTS "estimator_part correct counts|estimator_part predict_2_ticks_with_d counts|estimator parts ok")
+  set(fw_rt_estimator_tests firmware_rt_cost_estimator_qemu firmware_rt_estimator_instructions_per_tick
+      firmware_estimator_parts_qemu)
 endif()
 
 # The product image: no semihosting instruction, its flash and RAM. Budgets
