@@ -263,7 +263,7 @@ add_test(NAME firmware_no_heap_no_double
 # Issue 24 built the fatigue estimator in (its firmware-grade form, the
 # firmware at -Os): 27,432 B / 1,032 B. The budgets become the issue's, 28 KiB
 # of flash and 2 KiB of static RAM. Without the estimator
-# (-DKNEECTL_FW_ESTIMATOR=OFF) the image is smaller still.
+# (-DKNEECTL_FW_ESTIMATOR=OFF) it is 22,192 B / 776 B.
 add_test(NAME firmware_controller_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_CTRL_ELF} -DOBJECT=${KNEECTL_FW_CAPI_LIB}
           -DFLASH_BUDGET=28672 -DRAM_BUDGET=2048 -P ${fw_dir}/size_report.cmake)
