@@ -26,6 +26,7 @@
 
 #include "config/config_loader.hpp"
 #include "sim/batch_runner.hpp"
+#include "sim/drawn_cohort.hpp"
 #include "sim/sweep.hpp"
 
 namespace {
@@ -33,14 +34,8 @@ namespace {
 const std::string kPaper = std::string(KNEECTL_SOURCE_DIR) + "/config/paper.yaml";
 
 // The sweep of issue 13 (docs/sweep.md): three patient parameters drawn, a grid of two thresholds.
-constexpr const char* kSweep =
-    "seed: 7\n"
-    "samples: 150\n"
-    "parameters:\n"
-    "  plant.muscle.fatigue_tau_s: {normal: {mean: 29.17, sd: 5}, min: 10, max: 60}\n"
-    "  plant.muscle.c0: {uniform: {min: 70, max: 120}}\n"
-    "  plant.muscle.recovery_tau_s: {lognormal: {median: 48, sigma: 0.3}}\n"
-    "  controller.scheduler.fatigue_threshold: {grid: [0.9, 0.95]}\n";
+const std::string kSweep =
+    kneectl::drawn_cohort_sweep(7, 150, 5, 10, "  controller.scheduler.fatigue_threshold: {grid: [0.9, 0.95]}\n");
 
 void BM_SweepScenario(benchmark::State& state) {
   const kneectl::SweepSpec spec = kneectl::load_sweep_text(kSweep, "bench_sweep.yaml");

@@ -287,6 +287,11 @@ if r_peer_e2e is not None:
     which = " (interleaved)" if "companion_median" in peer else ""
     print(f"| ≥ 100 × faster than the Python peer | end to end wall {r_peer_e2e:.0f} ×{which}{cpu_txt}, "
           f"simulation loop {r_peer_loop:.0f} × | {verdict(r_peer_e2e >= 100)} |")
+cohort = sweep_bench.get("BM_Cohort300/2/iterations:1/process_time")
+if cohort and cohort["items_per_s"]:
+    rate = cohort["items_per_s"]
+    print(f"| sweep ≥ 1,000 scenarios per core-second (300-patient cohort, --jobs 1, rk4-adaptive batched; "
+          f"stretch 3,000) | {rate:,.0f} | {verdict(rate >= 1000)} |")
 pts = [(d, scen_instr[(d, 10)][0] / (d * 100 + 1)) for d in (10, 100, 1000) if (d, 10) in scen_instr]
 if len(pts) == 3:
     spread = max(v for _, v in pts) / min(v for _, v in pts) - 1

@@ -139,7 +139,7 @@ target_compile_definitions(kneectl_sim PRIVATE KNEECTL_HAVE_CVODE=1)
 # kneectl_sweep: sweep files, seeded draws and the in-process runner behind
 # knee_sweep and the Python module (docs/sweep.md).
 find_package(Threads REQUIRED)
-add_library(kneectl_sweep STATIC sim/sweep.cpp sim/sweep.hpp)
+add_library(kneectl_sweep STATIC sim/sweep.cpp sim/sweep_file.cpp sim/sweep.hpp)
 add_library(kneectl::sweep ALIAS kneectl_sweep)
 target_link_libraries(kneectl_sweep PUBLIC kneectl::sim Threads::Threads PRIVATE yaml-cpp kneectl_warnings)
 if(TARGET kneectl_cvode)

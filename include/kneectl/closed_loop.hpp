@@ -95,6 +95,54 @@ struct PerfectPath {
   }
 };
 
+// The recruitment the patient's muscle gets from tick k's current.
+template <typename Scalar>
+[[nodiscard]] Scalar patient_u(const ClosedLoopConfig<Scalar>& config, const Command<Scalar>& cmd) noexcept {
+  const StimulatorParams<Scalar>& patient = config.patient_stimulator;
+  const StimulatorParams<Scalar>& model = config.controller.stimulator;
+  if (patient.threshold_current_mA == model.threshold_current_mA &&
+      patient.saturation_current_mA == model.saturation_current_mA)
+    return cmd.u_fes;
+  return u_of_current(patient, cmd.current_mA);
+}
+
+// Tick k's controller step on x_k, shared by ClosedLoop::run and the batched
+// simulator (src/sim/batch_runner.cpp) so that a sweep row and knee_sim
+// cannot drift apart: on a tick the path skips, the controller does not run
+// and `cmd` (the previous commands) stays, with its tick set; otherwise the
+// controller gets the sample with the ticks missed since its last run. Then
+// the path turns the commands into the plant's input.
+template <typename Scalar, typename Path>
+[[nodiscard]] PlantInput<Scalar> closed_loop_tick(const ClosedLoopConfig<Scalar>& config,
+                                                  HybridController<Scalar>& controller, Path& path, std::uint64_t k,
+                                                  const PlantState<Scalar>& x, Command<Scalar>& cmd,
+                                                  std::uint32_t& missed_ticks) noexcept {
+  if (k > 0 && missed_ticks < UINT32_MAX && path.skip_tick(k)) {
+    ++missed_ticks;
+    cmd.tick = k;
+  } else {
+    SensorSample<Scalar> sample = path.sense(k, x);
+    sample.missed_ticks = missed_ticks;
+    missed_ticks = 0;
+    if (path.clear_fault_at(k)) static_cast<void>(controller.clear_fault(sample));
+    // A path that knows a stimulator (a fault injector, a device driver)
+    // reports its faults before the tick that must act on them.
+    if constexpr (requires { path.stimulator_fault_at(k); }) {
+      const StimulatorFault f = path.stimulator_fault_at(k);
+      if (f != StimulatorFault::none) controller.report_stimulator_fault(f);
+    }
+    if (config.open_loop_table != nullptr) {
+      const OpenLoopCommand<Scalar> open = OpenLoopCommand<Scalar>::at(*config.open_loop_table, k);
+      cmd = config.fatigue_source == FatigueSource::plant ? controller.tick_open_loop(sample, fatigue_of(x), open)
+                                                          : controller.tick_open_loop(sample, open);
+    } else {
+      cmd = config.fatigue_source == FatigueSource::plant ? controller.tick(sample, fatigue_of(x))
+                                                          : controller.tick(sample);
+    }
+  }
+  return path.actuate(k, PlantInput<Scalar>{cmd.motor_torque_Nm, patient_u(config, cmd)});
+}
+
 template <typename Scalar>
 class ClosedLoop {
  public:
@@ -125,30 +173,7 @@ class ClosedLoop {
         result.failed_tick = k;
         return result;
       }
-      if (k > 0 && missed_ticks < UINT32_MAX && path.skip_tick(k)) {
-        ++missed_ticks;
-        cmd.tick = k;
-      } else {
-        SensorSample<Scalar> sample = path.sense(k, x);
-        sample.missed_ticks = missed_ticks;
-        missed_ticks = 0;
-        if (path.clear_fault_at(k)) static_cast<void>(controller_.clear_fault(sample));
-        // A path that knows a stimulator (a fault injector, a device driver)
-        // reports its faults before the tick that must act on them.
-        if constexpr (requires { path.stimulator_fault_at(k); }) {
-          const StimulatorFault f = path.stimulator_fault_at(k);
-          if (f != StimulatorFault::none) controller_.report_stimulator_fault(f);
-        }
-        if (config_.open_loop_table != nullptr) {
-          const OpenLoopCommand<Scalar> open = OpenLoopCommand<Scalar>::at(*config_.open_loop_table, k);
-          cmd = config_.fatigue_source == FatigueSource::plant ? controller_.tick_open_loop(sample, fatigue_of(x), open)
-                                                               : controller_.tick_open_loop(sample, open);
-        } else {
-          cmd = config_.fatigue_source == FatigueSource::plant ? controller_.tick(sample, fatigue_of(x))
-                                                               : controller_.tick(sample);
-        }
-      }
-      const PlantInput<Scalar> u = path.actuate(k, PlantInput<Scalar>{cmd.motor_torque_Nm, patient_u(cmd)});
+      const PlantInput<Scalar> u = closed_loop_tick(config_, controller_, path, k, x, cmd, missed_ticks);
       sink(TickRecord<Scalar>{k, static_cast<Scalar>(k) / config_.controller.rate_hz, x, cmd, plant_.torques(x)});
       ++result.ticks_recorded;
       if (k == config_.duration_ticks) break;
@@ -175,16 +200,6 @@ class ClosedLoop {
   }
 
  private:
-  // The recruitment the patient's muscle gets from tick k's current.
-  [[nodiscard]] Scalar patient_u(const Command<Scalar>& cmd) const noexcept {
-    const StimulatorParams<Scalar>& patient = config_.patient_stimulator;
-    const StimulatorParams<Scalar>& model = config_.controller.stimulator;
-    if (patient.threshold_current_mA == model.threshold_current_mA &&
-        patient.saturation_current_mA == model.saturation_current_mA)
-      return cmd.u_fes;
-    return u_of_current(patient, cmd.current_mA);
-  }
-
   ClosedLoopConfig<Scalar> config_;
   KneePlant<Scalar> plant_;
   HybridController<Scalar> controller_;

@@ -34,26 +34,13 @@ struct Kernel {
 
   static B at(const double* a) noexcept { return B::load_aligned(a); }
 
+  static constexpr double kTargetError = 0.5;
+
   static Context context(const PlantLanes& s) noexcept {
     Context c{};
-    c.p.shank.theta_eq_rad = at(s.theta_eq_rad);
-    c.p.passive.phi0_rad = at(s.phi0_rad);
-    c.p.passive.d1 = at(s.d1);
-    c.p.passive.d2 = at(s.d2);
-    c.p.passive.d3 = at(s.d3);
-    c.p.passive.d4 = at(s.d4);
-    c.p.passive.d5 = at(s.d5);
-    c.p.passive.d6 = at(s.d6);
-    c.p.muscle.c0 = at(s.c0);
-    c.p.muscle.c1 = at(s.c1);
-    c.p.muscle.c2 = at(s.c2);
-    c.p.muscle.c3 = at(s.c3);
-    c.muscle.inv_activation_tau_per_s = at(s.inv_activation_tau_per_s);
-    c.muscle.inv_fatigue_tau_per_s = at(s.inv_fatigue_tau_per_s);
-    c.muscle.inv_recovery_tau_per_s = at(s.inv_recovery_tau_per_s);
-    c.muscle.one_minus_mu_min = at(s.one_minus_mu_min);
-    c.max_gravity_Nm = at(s.max_gravity_Nm);
-    c.inv_inertia = at(s.inv_inertia_per_kgm2);
+#define KNEECTL_BATCH_LOAD(lane, member, source) c.member = at(s.lane);
+    KNEECTL_BATCH_PARAM_FIELDS(KNEECTL_BATCH_LOAD)
+#undef KNEECTL_BATCH_LOAD
     c.motor_Nm = at(s.motor_torque_Nm);
     c.u = at(s.u_fes);
     return c;
@@ -110,9 +97,11 @@ struct Kernel {
     const B dt = at(s.dt_s);
     const B one(1.0);
     const B zero(0.0);
+    const B cap = at(s.max_substeps);
     B n = at(s.substeps);
     B evaluations = at(s.torque_evaluations);
     M pending = at(s.active) != zero;
+    M capped = at(s.capped) != zero;
     State accepted_x = x0;
     TorqueBreakdown<B> accepted_tq = tq0;
     B accepted_error = zero;
@@ -154,19 +143,30 @@ struct Kernel {
         max_error = xsimd::select(m, xsimd::select(error <= max_error, max_error, error), max_error);
         evaluations = xsimd::select(m, evaluations + B(4.0), evaluations);
       }
-      const M done = pending && ((max_error <= one) || (n >= B(kMaxAdaptiveSubsteps)));
+      const M passed = max_error <= one;
+      const M done = pending && (passed || (n >= cap));
+      capped = capped || (done && !passed);  // accepted over tolerance: the runner stops the scenario
       accepted_x = select(done, x, accepted_x);
       accepted_tq = select(done, tq, accepted_tq);
       accepted_error = xsimd::select(done, max_error, accepted_error);
       pending = pending && !done;
-      n = xsimd::select(pending, n * B(2.0), n);
+      // A failed tick is redone with the substeps that would bring the
+      // error to kTargetError (the estimate grows as h^4), at least one more;
+      // a NaN error goes to the cap.
+      const B grow = xsimd::ceil(n * xsimd::sqrt(xsimd::sqrt(max_error * B(1.0 / kTargetError))));
+      const B retry = xsimd::min(cap, xsimd::select(max_error < B(1e300), xsimd::max(n + one, grow), cap));
+      n = xsimd::select(pending, retry, n);
     }
+    // The next tick starts from the substeps that bring this tick's error to
+    // kTargetError, within [n/2, cap].
     const M active = at(s.active) != zero;
-    const M shrink = active && (accepted_error * B(32.0) <= one) && (n > one);
-    n = xsimd::select(shrink, n * B(0.5), n);
+    const B wanted = xsimd::ceil(n * xsimd::sqrt(xsimd::sqrt(accepted_error * B(1.0 / kTargetError))));
+    const B next = xsimd::max(xsimd::max(xsimd::ceil(n * B(0.5)), one), xsimd::min(cap, wanted));
+    n = xsimd::select(active, next, n);
     store(s, 0, accepted_x, accepted_tq);
     n.store_aligned(s.substeps);
     evaluations.store_aligned(s.torque_evaluations);
+    xsimd::select(capped, one, zero).store_aligned(s.capped);
   }
 };
 

@@ -22,13 +22,40 @@ inline constexpr std::size_t kMaxLanes = 8;
 // every state; else the lane redoes the tick with twice the substeps. After
 // an accepted tick whose largest scaled error is below 1/32 (so half the
 // substeps would still pass, the estimate growing as h^4), the next tick
-// tries half. Substeps are powers of two in [1, kMaxAdaptiveSubsteps]; at
-// the cap a tick is accepted as it is (a non-finite state then stops the run).
+// tries half. Substeps are powers of two in [1, max_substeps]
+// (kMaxAdaptiveSubsteps unless a test lowers it). A tick still over
+// tolerance at the cap is accepted but marked `capped`, and the runner stops
+// that scenario there as integrator_failed: it is never silent.
 inline constexpr double kTolTheta_rad = 1e-10;
 inline constexpr double kTolOmega_rad_s = 1e-9;
 inline constexpr double kTolActivation = 1e-10;
 inline constexpr double kTolFatigueDeficit = 1e-10;
+inline constexpr double kMinAdaptiveSubsteps = 1.0;
 inline constexpr double kMaxAdaptiveSubsteps = 64.0;
+
+// The per-lane parameters in one list, kept in step with PlantParams (a
+// static_assert in batch_runner.cpp counts its fields): X(lane array, where
+// Kernel::Context keeps it, its value from PlantParams<double> p and
+// MuscleRateConstants<double> m).
+#define KNEECTL_BATCH_PARAM_FIELDS(X)                                       \
+  X(theta_eq_rad, p.shank.theta_eq_rad, p.shank.theta_eq_rad)               \
+  X(max_gravity_Nm, max_gravity_Nm, max_gravity_torque_Nm(p.shank))         \
+  X(inv_inertia_per_kgm2, inv_inertia, 1.0 / p.shank.inertia_kgm2)          \
+  X(phi0_rad, p.passive.phi0_rad, p.passive.phi0_rad)                       \
+  X(d1, p.passive.d1, p.passive.d1)                                         \
+  X(d2, p.passive.d2, p.passive.d2)                                         \
+  X(d3, p.passive.d3, p.passive.d3)                                         \
+  X(d4, p.passive.d4, p.passive.d4)                                         \
+  X(d5, p.passive.d5, p.passive.d5)                                         \
+  X(d6, p.passive.d6, p.passive.d6)                                         \
+  X(c0, p.muscle.c0, p.muscle.c0)                                           \
+  X(c1, p.muscle.c1, p.muscle.c1)                                           \
+  X(c2, p.muscle.c2, p.muscle.c2)                                           \
+  X(c3, p.muscle.c3, p.muscle.c3)                                           \
+  X(inv_activation_tau_per_s, muscle.inv_activation_tau_per_s, m.inv_activation_tau_per_s) \
+  X(inv_fatigue_tau_per_s, muscle.inv_fatigue_tau_per_s, m.inv_fatigue_tau_per_s)          \
+  X(inv_recovery_tau_per_s, muscle.inv_recovery_tau_per_s, m.inv_recovery_tau_per_s)       \
+  X(one_minus_mu_min, muscle.one_minus_mu_min, m.one_minus_mu_min)
 
 // Lane i of every array belongs to one scenario. The runner fills the
 // parameters and the state when a scenario enters a lane, the inputs every
@@ -52,25 +79,14 @@ struct PlantLanes {
   alignas(64) double dt_s[kMaxLanes]{};
   // 1: advance() integrates this lane; 0: it leaves the lane as it is
   alignas(64) double active[kMaxLanes]{};
+  // the substep cap (kMaxAdaptiveSubsteps unless a test lowers it), and
+  // 1 once a tick of the lane was accepted over tolerance at that cap
+  alignas(64) double max_substeps[kMaxLanes]{};
+  alignas(64) double capped[kMaxLanes]{};
   // parameters (PlantParams and what KneePlant derives from them)
-  alignas(64) double theta_eq_rad[kMaxLanes]{};
-  alignas(64) double max_gravity_Nm[kMaxLanes]{};
-  alignas(64) double inv_inertia_per_kgm2[kMaxLanes]{};
-  alignas(64) double phi0_rad[kMaxLanes]{};
-  alignas(64) double d1[kMaxLanes]{};
-  alignas(64) double d2[kMaxLanes]{};
-  alignas(64) double d3[kMaxLanes]{};
-  alignas(64) double d4[kMaxLanes]{};
-  alignas(64) double d5[kMaxLanes]{};
-  alignas(64) double d6[kMaxLanes]{};
-  alignas(64) double c0[kMaxLanes]{};
-  alignas(64) double c1[kMaxLanes]{};
-  alignas(64) double c2[kMaxLanes]{};
-  alignas(64) double c3[kMaxLanes]{};
-  alignas(64) double inv_activation_tau_per_s[kMaxLanes]{};
-  alignas(64) double inv_fatigue_tau_per_s[kMaxLanes]{};
-  alignas(64) double inv_recovery_tau_per_s[kMaxLanes]{};
-  alignas(64) double one_minus_mu_min[kMaxLanes]{};
+#define KNEECTL_BATCH_LANE_ARRAY(lane, member, source) alignas(64) double lane[kMaxLanes]{};
+  KNEECTL_BATCH_PARAM_FIELDS(KNEECTL_BATCH_LANE_ARRAY)
+#undef KNEECTL_BATCH_LANE_ARRAY
 };
 
 // One instruction set's kernels over the first `width` lanes.

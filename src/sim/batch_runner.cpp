@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <optional>
+#include <string>
 #include <variant>
 
 namespace kneectl {
@@ -24,26 +25,15 @@ struct Lane {
   RunResult result{};
 };
 
+// PlantParams<double> is 20 doubles, all of which the list derives its lanes
+// from: a new field must enter KNEECTL_BATCH_PARAM_FIELDS (or be shown unused).
+static_assert(sizeof(PlantParams<double>) == 20 * sizeof(double), "PlantParams changed: update KNEECTL_BATCH_PARAM_FIELDS");
+
 void set_params(PlantLanes& s, std::size_t i, const PlantParams<double>& p) noexcept {
   const MuscleRateConstants<double> m = MuscleRateConstants<double>::from(p.muscle.dynamics);
-  s.theta_eq_rad[i] = p.shank.theta_eq_rad;
-  s.max_gravity_Nm[i] = max_gravity_torque_Nm(p.shank);
-  s.inv_inertia_per_kgm2[i] = 1.0 / p.shank.inertia_kgm2;
-  s.phi0_rad[i] = p.passive.phi0_rad;
-  s.d1[i] = p.passive.d1;
-  s.d2[i] = p.passive.d2;
-  s.d3[i] = p.passive.d3;
-  s.d4[i] = p.passive.d4;
-  s.d5[i] = p.passive.d5;
-  s.d6[i] = p.passive.d6;
-  s.c0[i] = p.muscle.c0;
-  s.c1[i] = p.muscle.c1;
-  s.c2[i] = p.muscle.c2;
-  s.c3[i] = p.muscle.c3;
-  s.inv_activation_tau_per_s[i] = m.inv_activation_tau_per_s;
-  s.inv_fatigue_tau_per_s[i] = m.inv_fatigue_tau_per_s;
-  s.inv_recovery_tau_per_s[i] = m.inv_recovery_tau_per_s;
-  s.one_minus_mu_min[i] = m.one_minus_mu_min;
+#define KNEECTL_BATCH_STORE(lane, member, source) s.lane[i] = source;
+  KNEECTL_BATCH_PARAM_FIELDS(KNEECTL_BATCH_STORE)
+#undef KNEECTL_BATCH_STORE
 }
 
 void set_state(PlantLanes& s, std::size_t i, const PlantState<double>& x) noexcept {
@@ -59,8 +49,10 @@ void clear_lane(PlantLanes& s, std::size_t i) noexcept {
   set_state(s, i, make_plant_state(0.0, 0.0, 0.0, 1.0));
   s.motor_torque_Nm[i] = 0.0;
   s.u_fes[i] = 0.0;
-  s.substeps[i] = 1.0;
+  s.substeps[i] = batch::kMinAdaptiveSubsteps;
   s.torque_evaluations[i] = 0.0;
+  s.max_substeps[i] = batch::kMaxAdaptiveSubsteps;
+  s.capped[i] = 0.0;
   s.dt_s[i] = 0.01;
   s.active[i] = 0.0;
 }
@@ -82,19 +74,11 @@ void fill_lane(PlantLanes& s, std::size_t i, Lane& lane, std::unique_ptr<BatchJo
   lane.result = RunResult{};
   set_params(s, i, c.plant);
   set_state(s, i, c.initial_state);
-  s.substeps[i] = 1.0;  // the error control finds its level from the first tick
+  s.max_substeps[i] = lane.job->max_substeps();
+  s.substeps[i] = batch::kMinAdaptiveSubsteps;  // the error control finds its level from the first tick
   s.torque_evaluations[i] = 0.0;
+  s.capped[i] = 0.0;
   s.dt_s[i] = 1.0 / c.controller.rate_hz;
-}
-
-// ClosedLoop::patient_u.
-double patient_u(const ClosedLoopConfig<double>& c, const Command<double>& cmd) noexcept {
-  const StimulatorParams<double>& patient = c.patient_stimulator;
-  const StimulatorParams<double>& model = c.controller.stimulator;
-  if (patient.threshold_current_mA == model.threshold_current_mA &&
-      patient.saturation_current_mA == model.saturation_current_mA)
-    return cmd.u_fes;
-  return u_of_current(patient, cmd.current_mA);
 }
 
 // Tick k of one lane up to the plant's advance, as ClosedLoop::run. Returns
@@ -111,31 +95,17 @@ bool lane_tick(PlantLanes& s, std::size_t i, Lane& lane, Path& path) {
     lane.result.failed_tick = k;
     return false;
   }
-  Command<double>& cmd = lane.cmd;
-  if (k > 0 && lane.missed_ticks < UINT32_MAX && path.skip_tick(k)) {
-    ++lane.missed_ticks;
-    cmd.tick = k;
-  } else {
-    SensorSample<double> sample = path.sense(k, x);
-    sample.missed_ticks = lane.missed_ticks;
-    lane.missed_ticks = 0;
-    if (path.clear_fault_at(k)) static_cast<void>(controller.clear_fault(sample));
-    if constexpr (requires { path.stimulator_fault_at(k); }) {
-      const StimulatorFault f = path.stimulator_fault_at(k);
-      if (f != StimulatorFault::none) controller.report_stimulator_fault(f);
-    }
-    if (c.open_loop_table != nullptr) {
-      const OpenLoopCommand<double> open = OpenLoopCommand<double>::at(*c.open_loop_table, k);
-      cmd = c.fatigue_source == FatigueSource::plant ? controller.tick_open_loop(sample, fatigue_of(x), open)
-                                                     : controller.tick_open_loop(sample, open);
-    } else {
-      cmd = c.fatigue_source == FatigueSource::plant ? controller.tick(sample, fatigue_of(x)) : controller.tick(sample);
-    }
+  // A tick the error control accepted over tolerance at its cap: the run
+  // stops here rather than go on with an uncontrolled error.
+  if (s.capped[i] != 0.0) {
+    lane.result.status = RunStatus::integrator_failed;
+    lane.result.failed_tick = k;
+    return false;
   }
-  const PlantInput<double> u = path.actuate(k, PlantInput<double>{cmd.motor_torque_Nm, patient_u(c, cmd)});
+  const PlantInput<double> u = closed_loop_tick(c, controller, path, k, x, lane.cmd, lane.missed_ticks);
   s.motor_torque_Nm[i] = u.motor_torque_Nm;
   s.u_fes[i] = u.u_fes;
-  lane.job->record(TickRecord<double>{k, static_cast<double>(k) / c.controller.rate_hz, x, cmd,
+  lane.job->record(TickRecord<double>{k, static_cast<double>(k) / c.controller.rate_hz, x, lane.cmd,
                                       TorqueBreakdown<double>{s.gravity_Nm[i], s.passive_Nm[i], s.fes_Nm[i]}});
   ++lane.result.ticks_recorded;
   return k != c.duration_ticks;
@@ -178,6 +148,9 @@ void run_batched(const NextBatchJob& next, std::size_t lanes, const batch::Plant
       const double evaluations = s.torque_evaluations[i];
       RunOutcome outcome;
       outcome.result = l.result;
+      if (l.result.status == RunStatus::integrator_failed)
+        outcome.integrator_failure = "the error is still over the tolerance at the cap of " +
+                                     std::to_string(static_cast<int>(s.max_substeps[i])) + " substeps";
       std::unique_ptr<BatchJob> done = std::move(l.job);
       l = Lane{};
       clear_lane(s, i);

@@ -30,6 +30,9 @@ class BatchJob {
   [[nodiscard]] virtual const Scenario& scenario() const noexcept = 0;
   // The loop to run; scenario().loop unless overridden (knee_tune's gains).
   [[nodiscard]] virtual const ClosedLoopConfig<double>& loop() const noexcept { return scenario().loop; }
+  // The cap on the substeps per tick (a power of two >= 2); tests lower it
+  // to reach the cap on an ordinary scenario.
+  [[nodiscard]] virtual double max_substeps() const noexcept { return batch::kMaxAdaptiveSubsteps; }
   // Every tick's record, in order.
   virtual void record(const TickRecord<double>& record) = 0;
   // Once, after the last record. `torque_evaluations`: eqs 1–3 evaluations

@@ -27,20 +27,15 @@
 
 #include "config/config_loader.hpp"
 #include "sim/batch_runner.hpp"
+#include "sim/drawn_cohort.hpp"
 #include "sim/sweep.hpp"
 
 namespace {
 
 const std::string kPaper = std::string(KNEECTL_SOURCE_DIR) + "/config/paper.yaml";
 
-constexpr const char* kCohort =
-    "seed: 11\n"
-    "samples: 20\n"
-    "parameters:\n"
-    "  plant.muscle.fatigue_tau_s: {normal: {mean: 29.17, sd: 8}, min: 8, max: 60}\n"
-    "  plant.muscle.c0: {uniform: {min: 70, max: 120}}\n"
-    "  plant.muscle.recovery_tau_s: {lognormal: {median: 48, sigma: 0.3}}\n"
-    "  plant.shank.mass_kg: {normal: {mean: 4.23, sd: 0.5}, min: 3, max: 6}\n";
+const std::string kCohort =
+    kneectl::drawn_cohort_sweep(11, 20, 8, 8, "  plant.shank.mass_kg: {normal: {mean: 4.23, sd: 0.5}, min: 3, max: 6}\n");
 
 kneectl::Scenario drawn(const kneectl::SweepBase& base, const kneectl::SweepSpec& spec, std::uint64_t index,
                         const std::vector<kneectl::Override>& extra = {}) {
@@ -261,6 +256,82 @@ TEST(BatchSim, EveryScenarioStaysWithin1e6RadOfCvode) {
   }
   EXPECT_EQ(faults, 1);  // the dropout patient, and only it, faulted
   RecordProperty("worst_abs_dtheta_rad", std::to_string(worst));
+}
+
+// A tick still over tolerance at the substep cap is not accepted silently:
+// the scenario stops there as integrator_failed, with the reason, in the
+// batched runner (knee_sim's path) and in a sweep's row. A stiff patient
+// (T_a = 0.1 ms: RK4 needs h well below T_a, and the cap of 64 gives
+// 0.16 ms) reaches the default cap; with the cap lowered to 1 (the test-only
+// BatchJob::max_substeps) the paper patient reaches it on an ordinary tick,
+// and every tick before it is the same as in the uncapped run.
+class CappedJob final : public kneectl::BatchJob {
+ public:
+  CappedJob(const kneectl::Scenario& s, double cap, Digest& d, kneectl::RunOutcome& o,
+            std::uint64_t ticks = UINT64_MAX)
+      : s_(s), cap_(cap), d_(d), o_(o), ticks_(ticks) {}
+  const kneectl::Scenario& scenario() const noexcept override { return s_; }
+  double max_substeps() const noexcept override { return cap_; }
+  void record(const kneectl::TickRecord<double>& r) override {
+    if (r.tick < ticks_) d_.record(r);  // the first `ticks` records only
+  }
+  void finish(const kneectl::RunOutcome& o, double /*evaluations*/) override { o_ = o; }
+
+ private:
+  const kneectl::Scenario& s_;
+  double cap_;
+  Digest& d_;
+  kneectl::RunOutcome& o_;
+  std::uint64_t ticks_;
+};
+
+TEST(BatchSim, ATickOverToleranceAtTheCapFailsTheScenario) {
+  const std::vector<kneectl::Override> stiff{{"simulation.integrator", "rk4-adaptive"},
+                                             {"simulation.duration_s", "1"},
+                                             {"plant.muscle.activation_tau_s", "1e-4"},
+                                             {"controller.model.muscle.activation_tau_s", "0.26"}};
+  const kneectl::Scenario s = kneectl::load_scenario(kPaper, stiff);
+  const kneectl::RunOutcome o = kneectl::run_scenario(s, [](const kneectl::TickRecord<double>&) {});
+  EXPECT_EQ(o.result.status, kneectl::RunStatus::integrator_failed);
+  EXPECT_GT(o.result.failed_tick, 0u);
+  EXPECT_EQ(o.result.ticks_recorded, o.result.failed_tick);
+  EXPECT_NE(o.integrator_failure.find("cap of 64 substeps"), std::string::npos) << o.integrator_failure;
+
+  const kneectl::SweepSpec spec = kneectl::load_sweep_text("seed: 1\nsamples: 1\nparameters: {}\n", "stiff.yaml");
+  std::vector<kneectl::Override> base_overrides(stiff.begin() + 1, stiff.end());
+  const kneectl::SweepBase base =
+      kneectl::load_sweep_base(kPaper, kneectl::with_sweep_integrator("rk4-adaptive", base_overrides), spec);
+  const std::map<std::uint64_t, std::string> rows = rows_of(base, spec, kneectl::SweepOptions{});
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_NE(rows.at(0).find(",integrator_failed,"), std::string::npos) << rows.at(0);
+  EXPECT_NE(rows.at(0).find("cap of 64 substeps"), std::string::npos) << rows.at(0);
+
+  // The paper patient, 3 s, with the cap at 1 and at the default.
+  const kneectl::Scenario paper =
+      kneectl::load_scenario(kPaper, {{"simulation.integrator", "rk4-adaptive"}, {"simulation.duration_s", "3"}});
+  Digest capped_digest, free_digest;
+  kneectl::RunOutcome capped, free_run;
+  bool given = false;
+  kneectl::run_batched([&]() -> std::unique_ptr<kneectl::BatchJob> {
+    if (given) return nullptr;
+    given = true;
+    return std::make_unique<CappedJob>(paper, 1.0, capped_digest, capped);
+  });
+  ASSERT_EQ(capped.result.status, kneectl::RunStatus::integrator_failed);
+  EXPECT_NE(capped.integrator_failure.find("cap of 1 substeps"), std::string::npos) << capped.integrator_failure;
+  const std::uint64_t failed = capped.result.failed_tick;
+  EXPECT_GT(failed, 0u);
+  EXPECT_EQ(capped.result.ticks_recorded, failed);
+  // The uncapped run, cut at the same tick: the same records up to there.
+  given = false;
+  kneectl::run_batched([&]() -> std::unique_ptr<kneectl::BatchJob> {
+    if (given) return nullptr;
+    given = true;
+    return std::make_unique<CappedJob>(paper, kneectl::batch::kMaxAdaptiveSubsteps, free_digest, free_run, failed);
+  });
+  EXPECT_EQ(free_run.result.status, kneectl::RunStatus::completed);
+  EXPECT_EQ(free_run.result.ticks_recorded, 301u);
+  EXPECT_TRUE(free_digest == capped_digest);
 }
 
 }  // namespace
