@@ -19,10 +19,10 @@ inline constexpr std::size_t kMaxLanes = 8;
 // e = h/6 (k4 − k5), k5 = f(x_{n+1}) (the classic RK4 stages with the
 // weights (1/6, 1/3, 1/3, 0, 1/6): third order, shown in the doc). A tick is
 // accepted when every substep's e is within these absolute tolerances on
-// every state; else the lane redoes the tick with twice the substeps. After
-// an accepted tick whose largest scaled error is below 1/32 (so half the
-// substeps would still pass, the estimate growing as h^4), the next tick
-// tries half. Substeps are powers of two in [1, max_substeps]
+// every state; else the lane redoes the tick with more substeps, n (ε/½)^¼
+// for the largest scaled error ε (the estimate grows as h^4), at least n+1.
+// The next tick starts at that count for the accepted ε, at least n/2, so
+// it grows before it fails. Substeps are whole numbers in [1, max_substeps]
 // (kMaxAdaptiveSubsteps unless a test lowers it). A tick still over
 // tolerance at the cap is accepted but marked `capped`, and the runner stops
 // that scenario there as integrator_failed: it is never silent.
@@ -74,7 +74,7 @@ struct PlantLanes {
   alignas(64) double passive_Nm[kMaxLanes]{};
   alignas(64) double fes_Nm[kMaxLanes]{};
   // the adaptive state and the work done
-  alignas(64) double substeps[kMaxLanes]{};       // of the next tick (a power of two)
+  alignas(64) double substeps[kMaxLanes]{};       // of the next tick (a whole number)
   alignas(64) double torque_evaluations[kMaxLanes]{};  // eqs 1–3 evaluations (sin + 2 exp each) since the lane was filled
   alignas(64) double dt_s[kMaxLanes]{};
   // 1: advance() integrates this lane; 0: it leaves the lane as it is

@@ -30,7 +30,7 @@ class BatchJob {
   [[nodiscard]] virtual const Scenario& scenario() const noexcept = 0;
   // The loop to run; scenario().loop unless overridden (knee_tune's gains).
   [[nodiscard]] virtual const ClosedLoopConfig<double>& loop() const noexcept { return scenario().loop; }
-  // The cap on the substeps per tick (a power of two >= 2); tests lower it
+  // The cap on the substeps per tick (a whole number >= 1); tests lower it
   // to reach the cap on an ordinary scenario.
   [[nodiscard]] virtual double max_substeps() const noexcept { return batch::kMaxAdaptiveSubsteps; }
   // Every tick's record, in order.

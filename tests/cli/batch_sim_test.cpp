@@ -297,7 +297,8 @@ TEST(BatchSim, ATickOverToleranceAtTheCapFailsTheScenario) {
   EXPECT_EQ(o.result.ticks_recorded, o.result.failed_tick);
   EXPECT_NE(o.integrator_failure.find("cap of 64 substeps"), std::string::npos) << o.integrator_failure;
 
-  const kneectl::SweepSpec spec = kneectl::load_sweep_text("seed: 1\nsamples: 1\nparameters: {}\n", "stiff.yaml");
+  const kneectl::SweepSpec spec = kneectl::load_sweep_text(
+      "seed: 1\nsamples: 1\nparameters:\n  controller.scheduler.fatigue_threshold: {grid: [0.9]}\n", "stiff.yaml");
   std::vector<kneectl::Override> base_overrides(stiff.begin() + 1, stiff.end());
   const kneectl::SweepBase base =
       kneectl::load_sweep_base(kPaper, kneectl::with_sweep_integrator("rk4-adaptive", base_overrides), spec);
