@@ -1,7 +1,7 @@
 // knee_fit's unit of work (issue 21, docs/identification.md "Speed"): the
 // issue's 11-key fit of one synthetic identification trial, in process, on
-// one thread: config/identification.yaml run on the hidden patient of
-// tests/cli/knee_fit_test.cpp, 0.3 deg Gaussian noise on theta_deg, fitted
+// one thread: config/identification.yaml run on the hidden patient of the
+// tests (src/sim/fit_synthetic_patient.hpp), 0.3 deg Gaussian noise on theta_deg, fitted
 // from the paper's values. The trial is made once, outside the timing.
 //   BM_FitElevenKeys:  the issue's target (<= 20 s, stretch <= 2 s)
 //   BM_FitTwoKeys:     d2 and T_a of a 20 s trial (what the smoke test runs)
@@ -17,37 +17,13 @@
 #include "kneectl/closed_loop.hpp"
 #include "sim/csv_writer.hpp"
 #include "sim/fit.hpp"
+#include "sim/fit_synthetic_patient.hpp"
 
 namespace {
 
 const std::string kIdentification = std::string(KNEECTL_SOURCE_DIR) + "/config/identification.yaml";
 
-// The tests' hidden patient (strength 0.8 as c0-c2 x 0.8); the controller keeps the paper's eq 4.
-const std::vector<kneectl::Override> kTruth = {
-    {"plant.passive.phi0_rad", "1.32"},
-    {"plant.passive.d1", "2.6"},
-    {"plant.passive.d2", "3.0"},
-    {"plant.muscle.activation_tau_s", "0.2"},
-    {"plant.stimulator.threshold_current_mA", "19.5"},
-    {"plant.stimulator.saturation_current_mA", "52"},
-    {"plant.muscle.fatigue_tau_s", "22"},
-    {"plant.muscle.recovery_tau_s", "65"},
-    {"plant.shank.mass_kg", "4.5"},
-    {"plant.muscle.c3", "0.15"},
-    {"plant.muscle.c0", "76.76"},
-    {"plant.muscle.c1", "222.488"},
-    {"plant.muscle.c2", "-111.24"},
-    {"controller.model.stimulator.threshold_current_mA", "18.1"},
-    {"controller.model.stimulator.saturation_current_mA", "60"},
-};
-
-const std::vector<std::string> kElevenKeys = {
-    "plant.passive.phi0_rad",        "plant.passive.d1",
-    "plant.passive.d2",              "plant.muscle.activation_tau_s",
-    "plant.stimulator.threshold_current_mA", "plant.stimulator.saturation_current_mA",
-    "plant.muscle.fatigue_tau_s",    "plant.muscle.recovery_tau_s",
-    "plant.shank.mass_kg",           "plant.muscle.c3",
-    "plant.muscle.strength"};
+using kneectl::fit_synthetic::kElevenKeys;
 
 // knee_sim's CSV of the identification protocol on `overrides`, theta_deg + N(0, 0.3²) (seed 1).
 std::string make_trial(const std::string& name, const std::vector<kneectl::Override>& overrides) {
@@ -90,7 +66,7 @@ void run_fit(benchmark::State& state, const std::string& trial, const std::vecto
 }
 
 void BM_FitElevenKeys(benchmark::State& state) {
-  static const std::string trial = make_trial("kneectl_bench_fit_11.csv", kTruth);
+  static const std::string trial = make_trial("kneectl_bench_fit_11.csv", kneectl::fit_synthetic::truth_overrides());
   run_fit(state, trial, kElevenKeys);
 }
 BENCHMARK(BM_FitElevenKeys)->Unit(benchmark::kSecond)->Iterations(3);

@@ -7,7 +7,7 @@
 # inside clinical.yaml's range of motion and speed limit throughout.
 extends: clinical.yaml
 simulation:
-  duration_s: 100              # issue 21: one 100 s trial
+  duration_s: 130              # issue 21: one trial (protocol v3, 130 s)
 controller:
   scheduler:
     type: open_loop            # no loop: the table's current and torque, bounded by the supervisor

@@ -184,6 +184,7 @@ def main():
 
     # 6. the same 11-key fit on other noise draws
     all_pass = 0
+    worst = {k: (0.0, 0.0, 0.0) for k in KEYS}  # largest |error| %, its seed, largest relative 1-sigma %
     for seed in range(1, a.seeds + 1):
         seeded = os.path.join(a.work, f"trial_seed{seed}.csv")
         noise(a.build, true_csv, seeded, seed)
@@ -192,12 +193,19 @@ def main():
         n1 = sum(abs(e) <= 0.01 for e in errors.values())
         n3 = sum(abs(p["value"] - TRUTH[p["key"]]) <= 3 * p["sigma"] for p in srep["parameters"])
         all_pass += n1 == 11
+        for p in srep["parameters"]:
+            e, s_seed, rel = worst[p["key"]]
+            err = abs(errors[p["key"]]) * 100
+            worst[p["key"]] = (max(e, err), seed if err > e else s_seed, max(rel, 100 * p["rel_sigma"]))
         misses = ", ".join(f"{k.split('.')[-1]} {100 * e:+.2f} %" for k, e in errors.items() if abs(e) > 0.01)
         print(f"seed {seed}: {n1}/11 within 1 %, {n3}/11 within 3 sigma, {srep['evaluations']} evaluations, "
               f"{srep['wall_time_s']:.2f} s; block lag-1 {srep['residual_block_lag1_autocorrelation']:+.3f}"
               + (f"; over 1 %: {misses}" if misses else ""))
     if a.seeds:
         print(f"all 11 within 1 % on {all_pass} of {a.seeds} seeds")
+        print(f"{'key':42s} {'worst |error|':>13s} {'(seed)':>6s} {'largest 1-sigma':>15s}")
+        for k, (e, s_seed, rel) in worst.items():
+            print(f"{k:42s} {e:11.3f} % {s_seed:6d} {rel:13.3f} %")
 
 
 if __name__ == "__main__":

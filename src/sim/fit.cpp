@@ -448,13 +448,14 @@ FitReport fit(const FitRequest& request) {
       return std::min(kMaxLogStep, std::log(max_current_mA / saturation_start_mA));
     return kMaxLogStep;
   };
-  // One residual block per trial on the parameter vector `x` of the keys `use_fields`.
+  // One residual block per trial on the parameter vector `x` of the keys
+  // `use_fields`, the other keys at `use_base`'s values.
   const auto build = [&](ceres::Problem& problem, const std::vector<Trial>& use, const std::vector<Field>& use_fields,
-                         std::vector<double>& x, std::uint32_t steps) {
+                         std::vector<double>& x, std::uint32_t steps, const Patient<double>& use_base) {
     std::size_t n = 0;
     for (const Trial& tr : use) {
       auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
-          new TrialResidual{&tr, &base, &use_fields, dt_s, steps});
+          new TrialResidual{&tr, &use_base, &use_fields, dt_s, steps});
       cost->AddParameterBlock(static_cast<int>(x.size()));
       cost->SetNumResiduals(static_cast<int>(tr.theta_deg.size() - 1));
       problem.AddResidualBlock(cost, nullptr, x.data());
@@ -500,17 +501,7 @@ FitReport fit(const FitRequest& request) {
     for (std::size_t i = 0; i < n_keys; ++i)
       if (std::find(held.begin(), held.end(), fields[i]) == held.end()) x.push_back(q[i] + kOffset);
     ceres::Problem problem;
-    for (const Trial& tr : use) {
-      auto* cost = new ceres::DynamicAutoDiffCostFunction<TrialResidual, kJetStride>(
-          new TrialResidual{&tr, &shifted, &free_fields, dt_s, coarse_substeps});
-      cost->AddParameterBlock(static_cast<int>(x.size()));
-      cost->SetNumResiduals(static_cast<int>(tr.theta_deg.size() - 1));
-      problem.AddResidualBlock(cost, nullptr, x.data());
-    }
-    for (std::size_t j = 0; j < x.size(); ++j) {
-      problem.SetParameterLowerBound(x.data(), static_cast<int>(j), kOffset - kMaxLogStep);
-      problem.SetParameterUpperBound(x.data(), static_cast<int>(j), kOffset + upper_bound(free_fields[j]));
-    }
+    static_cast<void>(build(problem, use, free_fields, x, coarse_substeps, shifted));
     // Only a start for the next stage: a coarse optimum is enough.
     ceres::Solver::Options coarse = options;
     coarse.function_tolerance = 1e-6;
@@ -529,14 +520,14 @@ FitReport fit(const FitRequest& request) {
   if (coarse_substeps < substeps) {
     // Stage 3 with the search's substeps, full tolerance; the pass below polishes.
     ceres::Problem search;
-    static_cast<void>(build(search, trials, fields, z, coarse_substeps));
+    static_cast<void>(build(search, trials, fields, z, coarse_substeps, base));
     ceres::Solver::Summary summary;
     ceres::Solve(options, &search, &summary);
     stage_iterations += summary.num_successful_steps + summary.num_unsuccessful_steps;
     stage_evaluations += summary.num_residual_evaluations + summary.num_jacobian_evaluations;
   }
   ceres::Problem problem;
-  const std::size_t n_residuals = build(problem, trials, fields, z, substeps);
+  const std::size_t n_residuals = build(problem, trials, fields, z, substeps, base);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   for (std::size_t i = 0; i < n_keys; ++i) q[i] = z[i] - kOffset;

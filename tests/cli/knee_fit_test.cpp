@@ -18,6 +18,7 @@
 #include "config/config_loader.hpp"
 #include "sim/csv_writer.hpp"
 #include "sim/fit.hpp"
+#include "sim/fit_synthetic_patient.hpp"
 #include "kneectl/closed_loop.hpp"
 
 namespace {
@@ -29,44 +30,10 @@ using namespace kneectl::test;  // app_test_support.hpp and process.hpp
 const std::string kIdentification = (kSource / "config" / "identification.yaml").string();
 const std::string kKneeFit = KNEE_FIT_PATH;
 
-// The issue's 11 keys.
-const std::vector<std::string> kElevenKeys = {
-    "plant.passive.phi0_rad",        "plant.passive.d1",
-    "plant.passive.d2",              "plant.muscle.activation_tau_s",
-    "plant.stimulator.threshold_current_mA", "plant.stimulator.saturation_current_mA",
-    "plant.muscle.fatigue_tau_s",    "plant.muscle.recovery_tau_s",
-    "plant.shank.mass_kg",           "plant.muscle.c3",
-    "plant.muscle.strength"};
-
-// The hidden patient: 5–60 % from the paper's on each key (strength 0.8 as
-// c0–c2 x 0.8). The controller keeps the paper's eq 4 (what a lab believes).
-struct Truth {
-  const char* key;
-  double value;
-};
-const std::vector<Truth> kTruth = {
-    {"plant.passive.phi0_rad", 1.32},         {"plant.passive.d1", 2.6},
-    {"plant.passive.d2", 3.0},                {"plant.muscle.activation_tau_s", 0.2},
-    {"plant.stimulator.threshold_current_mA", 19.5}, {"plant.stimulator.saturation_current_mA", 52},
-    {"plant.muscle.fatigue_tau_s", 22},       {"plant.muscle.recovery_tau_s", 65},
-    {"plant.shank.mass_kg", 4.5},             {"plant.muscle.c3", 0.15},
-    {"plant.muscle.strength", 0.8}};
-
-std::vector<Override> truth_overrides(const std::vector<Truth>& truth) {
-  std::vector<Override> o;
-  for (const Truth& t : truth) {
-    if (std::string(t.key) == "plant.muscle.strength") {
-      o.push_back({"plant.muscle.c0", std::to_string(95.95 * t.value)});
-      o.push_back({"plant.muscle.c1", std::to_string(278.11 * t.value)});
-      o.push_back({"plant.muscle.c2", std::to_string(-139.05 * t.value)});
-    } else {
-      o.push_back({t.key, std::to_string(t.value)});
-    }
-  }
-  o.push_back({"controller.model.stimulator.threshold_current_mA", "18.1"});
-  o.push_back({"controller.model.stimulator.saturation_current_mA", "60"});
-  return o;
-}
+using kneectl::fit_synthetic::kElevenKeys;
+using kneectl::fit_synthetic::kTruth;
+using kneectl::fit_synthetic::Truth;
+using kneectl::fit_synthetic::truth_overrides;
 
 double truth_of(const std::string& key) {
   for (const Truth& t : kTruth)
@@ -74,11 +41,8 @@ double truth_of(const std::string& key) {
   return NAN;
 }
 
-// The keys the identification protocol does not pin to 1 % (see the 11-key fit).
-bool is_loosely_identified(const std::string& key) {
-  return key == "plant.passive.d1" || key == "plant.muscle.c3" || key == "plant.muscle.recovery_tau_s" ||
-         key == "plant.passive.phi0_rad";
-}
+// The one key the identification protocol does not pin to 1 % (see the 11-key fit).
+bool is_loosely_identified(const std::string& key) { return key == "plant.passive.d1"; }
 
 // knee_sim's CSV of `config` with `overrides`, theta_deg plus N(0, noise_deg²).
 std::vector<kneectl::CsvRow> simulate(const std::string& config, const std::vector<Override>& overrides) {
@@ -120,15 +84,18 @@ TEST(OpenLoop, TableDrivesTheCurrentAndTheSupervisorStillBinds) {
   // The paper patient under the protocol: the delivered current is the
   // table's (within the caps), row by row, and the motor's torque likewise.
   const std::vector<kneectl::CsvRow> rows = simulate(kIdentification, {});
-  ASSERT_EQ(rows.size(), 10001u);
+  ASSERT_EQ(rows.size(), 13001u);
   EXPECT_EQ(rows[150].current_mA, 0.0);                 // 1.5 s: rest
   EXPECT_NEAR(rows[250].current_mA, 18.5, 1e-12);       // 2.5 s: first step
   EXPECT_NEAR(rows[3000].current_mA, 23.75, 1e-12);     // 30 s: fatigue hold
-  EXPECT_EQ(rows[3000].tau_motor_Nm, -5.0);             // against the motor's push
-  EXPECT_EQ(rows[6000].tau_motor_Nm, 13.0);             // 60 s: a motor step
-  EXPECT_EQ(rows[6500].current_mA, 0.0);                // no current in the passive steps
-  EXPECT_NEAR(rows[9600].current_mA, 60.0, 1e-12);      // 96 s: a saturating tick
-  EXPECT_EQ(rows[9601].current_mA, 0.0);
+  EXPECT_EQ(rows[3000].tau_motor_Nm, -4.5);             // against the motor's push (square wave, high side)
+  EXPECT_EQ(rows[3050].tau_motor_Nm, -9.5);             // 30.5 s: its low side
+  EXPECT_EQ(rows[6000].tau_motor_Nm, 12.0);             // 60 s: a motor step
+  EXPECT_EQ(rows[6600].tau_motor_Nm, 16.5);             // 66 s: the top step
+  EXPECT_EQ(rows[6600].current_mA, 0.0);                // no current in the passive steps
+  EXPECT_NEAR(rows[12000].current_mA, 22.0, 1e-12);     // 120 s: the re-test's hold
+  EXPECT_NEAR(rows[12600].current_mA, 60.0, 1e-12);     // 126 s: a saturating tick
+  EXPECT_EQ(rows[12601].current_mA, 0.0);
   for (const kneectl::CsvRow& r : rows) EXPECT_EQ(r.fault, 0) << r.t_s;
 
   // Currents that would lift the knee past clinical.yaml's theta_max of 75°
@@ -269,7 +236,11 @@ TEST(KneeFit, FromThePatientsOwnParametersItStaysPut) {
   EXPECT_TRUE(report.converged) << report.termination;
   for (const kneectl::FitParameter& p : report.parameters)
     EXPECT_NEAR(p.value, p.start, 1e-7 * std::abs(p.start)) << p.key;
-  EXPECT_LT(report.residual_rms_deg, 1e-8);
+  // The final pass stops at a relative step of 1e-8 (Ceres' parameter
+  // tolerance), from the search's optimum with fewer substeps; on protocol
+  // v3's more sensitive trial that leaves 3.5e-8 deg (1e-7 of a 0.3 deg
+  // sensor's noise), where protocol v2's left below 1e-8.
+  EXPECT_LT(report.residual_rms_deg, 1e-7);
 }
 
 // The issue's 11-key fit on three noise draws (seeds 1, 2, 3: the first
@@ -288,8 +259,8 @@ TEST_P(ElevenKeyFit, RecoversTheHiddenPatient) {
   // The residual is the noise: RMS ≈ 0.3° and white.
   EXPECT_NEAR(report.residual_rms_deg, 0.3, 0.01);
   EXPECT_LT(std::abs(report.residual_lag1), 0.05);
-  // And white at 0.1 s too (0 +- 1/sqrt(1000) blocks): no warning says otherwise.
-  EXPECT_EQ(report.blocks, 1000u);
+  // And white at 0.1 s too (0 +- 1/sqrt(1300) blocks of 130 s): no warning says otherwise.
+  EXPECT_EQ(report.blocks, 1300u);
   EXPECT_LT(std::abs(report.residual_lag1_blocks), 0.15);
   for (const std::string& w : report.warnings) EXPECT_EQ(w.find("not white"), std::string::npos) << w;
   int within_3_sigma = 0, within_1_percent = 0;
@@ -301,12 +272,12 @@ TEST_P(ElevenKeyFit, RecoversTheHiddenPatient) {
     if (error <= 0.01 * std::abs(truth)) ++within_1_percent;
     // Every key has moved from the start (5–60 % off) at least halfway to the truth.
     EXPECT_LT(error, 0.5 * std::abs(truth - p.start)) << p.key;
-    // The issue's 1 % on the 7 keys this protocol pins to better than 1/3 %
-    // (1-sigma). Not on d1, c3, recovery_tau_s and phi0_rad, whose 1-sigma of
-    // 1.6, 0.75, 0.75 and 0.35 % the protocol's 100 s and the passive knee's
-    // range limit (docs/identification.md): they are held to 3 sigma above,
-    // and issue 21's 1 % on every key is not met for them. A fixed list, so a
-    // fit that grows less certain cannot exempt itself.
+    // The issue's 1 % on the 10 keys protocol v3 pins to a 1-sigma of at most
+    // 0.37 % (Cramer-Rao, scripts/identification_design.py). Not on d1, whose
+    // 1-sigma of 1.06 % is set by the passive knee's range within
+    // clinical.yaml's limits on the paper patient (docs/identification.md): it
+    // is held to 3 sigma above, and issue 21's 1 % on every key is not met
+    // for it. A fixed list, so a fit that grows less certain cannot exempt itself.
     if (!is_loosely_identified(p.key)) {
       EXPECT_LE(error, 0.01 * std::abs(truth)) << p.key;
     }
@@ -347,17 +318,29 @@ TEST_P(ElevenKeyFit, RecoversTheHiddenPatient) {
 }
 INSTANTIATE_TEST_SUITE_P(Seeds, ElevenKeyFit, ::testing::Values(1u, 2u, 3u));
 
+// A 20 s trial of a patient with other d2 and T_a (a quick two-key fit) in
+// a fresh work directory `dir`, with the paths of its patient file and report.
+struct ShortFit {
+  std::string trial, out, report_path;
+};
+ShortFit short_fit(const std::string& dir, const std::string& d2, const std::string& activation_tau_s,
+                   double noise_deg, unsigned seed) {
+  ShortFit f;
+  f.trial = write_trial(dir + ".csv",
+                        simulate(kIdentification, {{"simulation.duration_s", "20"}, {"plant.passive.d2", d2},
+                                                   {"plant.muscle.activation_tau_s", activation_tau_s}}),
+                        noise_deg, seed);
+  fs::create_directories(kWork / dir);
+  f.out = (kWork / dir / "patient.yaml").string();
+  f.report_path = (kWork / dir / "report.json").string();
+  fs::remove(f.out);
+  fs::remove(f.report_path);
+  return f;
+}
+
 TEST(KneeFit, CliWritesReportAndPatientThatLoads) {
   // A short trial of a patient with other d2 and T_a; two keys (quick).
-  const std::string trial = write_trial(
-      "short.csv",
-      simulate(kIdentification, {{"simulation.duration_s", "20"}, {"plant.passive.d2", "3.5"},
-                                 {"plant.muscle.activation_tau_s", "0.3"}}),
-      0, 1);
-  fs::create_directories(kWork / "cli");
-  const std::string out = (kWork / "cli" / "patient.yaml").string();
-  const std::string report_path = (kWork / "cli" / "report.json").string();
-  fs::remove(out);
+  const auto [trial, out, report_path] = short_fit("cli", "3.5", "0.3", 0, 1);
   const ProcessResult r = knee_fit({"--config", kIdentification, "--trial", trial, "--fit",
                                     "plant.passive.d2,plant.muscle.activation_tau_s", "--validate", trial, "--out",
                                     out, "--report-json", report_path});
@@ -405,18 +388,12 @@ TEST(KneeFit, WronglyFixedKeysAreFlaggedAsNotWhite) {
 }
 
 TEST(KneeFit, AnIterationCapExits4AndStillWritesTheReport) {
-  // The CLI test's short trial, fitted from the paper's values with one LM
-  // iteration per stage: Ceres stops at the cap, not at a tolerance.
-  const std::string trial = write_trial(
-      "capped.csv",
-      simulate(kIdentification, {{"simulation.duration_s", "20"}, {"plant.passive.d2", "3.5"},
-                                 {"plant.muscle.activation_tau_s", "0.3"}}),
-      0.3, 5);
-  fs::create_directories(kWork / "capped");
-  const std::string out = (kWork / "capped" / "patient.yaml").string();
-  const std::string report_path = (kWork / "capped" / "report.json").string();
-  fs::remove(out);
-  fs::remove(report_path);
+  // A short trial like the CLI test's, of a patient further from the
+  // paper's (d2 2.5, T_a 0.4: from 3.5 and 0.3, protocol v3's first 20 s
+  // bring LM within its tolerance in one iteration per stage), fitted from
+  // the paper's values with one LM iteration per stage: Ceres stops at the
+  // cap, not at a tolerance.
+  const auto [trial, out, report_path] = short_fit("capped", "2.5", "0.4", 0.3, 5);
   const ProcessResult r = knee_fit({"--config", kIdentification, "--trial", trial, "--fit",
                                     "plant.passive.d2,plant.muscle.activation_tau_s", "--max-iterations", "1", "--out",
                                     out, "--report-json", report_path});
