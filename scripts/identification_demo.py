@@ -12,7 +12,8 @@
 5. what the fitted model buys: config/smooth_handover.yaml with the fatigue
    estimator, on the true patient, with the paper model and with the fitted
    model as the controller's: hand-over error and fatigue-estimate error;
-6. with --seeds N: the 11-key fit on noise seeds 1..N (keys within 1 % and 3 sigma).
+6. with --seeds N: the 11-key fit on noise seeds 1..N (keys within 1 % and 3 sigma),
+   and each key's worst error and largest 1-sigma over them.
 Standard library only.
 """
 import argparse
