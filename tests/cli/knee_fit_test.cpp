@@ -96,7 +96,14 @@ TEST(OpenLoop, TableDrivesTheCurrentAndTheSupervisorStillBinds) {
   EXPECT_NEAR(rows[12000].current_mA, 22.0, 1e-12);     // 120 s: the re-test's hold
   EXPECT_NEAR(rows[12600].current_mA, 60.0, 1e-12);     // 126 s: a saturating tick
   EXPECT_EQ(rows[12601].current_mA, 0.0);
-  for (const kneectl::CsvRow& r : rows) EXPECT_EQ(r.fault, 0) << r.t_s;
+  // Within clinical.yaml's limits on the paper patient and on the synthetic
+  // one of the fit targets: no fault and no range cut anywhere.
+  for (const std::vector<kneectl::CsvRow>& run : {rows, simulate(kIdentification, truth_overrides())}) {
+    for (const kneectl::CsvRow& r : run) {
+      EXPECT_EQ(r.fault, 0) << r.t_s;
+      EXPECT_EQ(r.status & kneectl::status::range_limited, 0u) << r.t_s;
+    }
+  }
 
   // Currents that would lift the knee past clinical.yaml's theta_max of 75°
   // (slowly, or the speed limit would latch first): the range cut stops them.
