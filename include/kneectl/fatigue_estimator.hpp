@@ -70,10 +70,14 @@ inline constexpr double kInitialOmegaStd_rad_s = 0.05;
 // horizontal (issue 24): a constant bias as large as the shank's whole weight
 // is no longer an unmodelled detail the filter can absorb, and an unbounded
 // d̂ could trade off against μ̂ and s without limit. The shipped scenarios
-// stay far inside it (tired_patient.yaml: |d̂| <= 0.03 N·m, the bound 41 N·m).
+// stay far inside it (tired_patient.yaml: |d̂| <= 0.03 N·m; the bound is
+// 4.23 kg · 10 m/s² · 0.37 m = 15.65 N·m). Its size, whatever sign the model's
+// l_c or g has; ControllerConfig::validate() refuses the disturbance state
+// with a model whose m g l_c is 0 (no bound).
 template <typename Scalar>
 [[nodiscard]] constexpr Scalar disturbance_limit_Nm(const PlantParams<Scalar>& model) noexcept {
-  return max_gravity_torque_Nm(model.shank);
+  const Scalar m_g_lc = max_gravity_torque_Nm(model.shank);
+  return m_g_lc < Scalar(0) ? -m_g_lc : m_g_lc;
 }
 
 // Tuning of the filter (Q and R; docs/model.md section 11 says why these

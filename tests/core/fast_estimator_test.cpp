@@ -127,6 +127,117 @@ void check(double disturbance_noise) {
 TEST(FastFatigueEstimator, FollowsTheReferenceTickByTick) { check(0.0); }
 TEST(FastFatigueEstimator, FollowsTheReferenceWithTheDisturbanceState) { check(0.14); }
 
+// Every shortcut but the step size is exact: the reference run at one RK4
+// step per tick (substeps = 1, the fast form's step) must give the same z,
+// d̂ and all of P up to rounding after every correction and prediction. The
+// scale of each difference is its entry's own size: σ_i σ_j for P(i, j)
+// (correlations), max(|x|, σ_i) for a state. 1e-9 of that is rounding
+// (1e-16 per operation) with a millionfold margin, and a wrong cross term,
+// a dropped non-zero of F or a mis-packed entry shows at 1e-3 or more.
+struct ExactGaps {
+  double state = 0, covariance = 0;
+};
+
+template <typename Ref, typename Fast>
+void note_gaps(const Ref& rs, const Fast& fs, bool with_disturbance, ExactGaps& g) {
+  constexpr int n = static_cast<int>(kneectl::estimator_index::size);
+  const int m = with_disturbance ? n + 1 : n;
+  const auto ref_p = [&](int i, int j) {
+    if (i < n && j < n) return rs.p[i * n + j];
+    if (i == n && j == n) return rs.p_dd;
+    return rs.p_zd[i < n ? i : j];
+  };
+  const auto ref_x = [&](int i) { return i < n ? rs.z[i] : rs.disturbance_Nm; };
+  const auto fast_x = [&](int i) { return i < n ? fs.z[i] : fs.disturbance_Nm; };
+  for (int i = 0; i < m; ++i) {
+    const double sigma_i = std::sqrt(ref_p(i, i));
+    g.state = std::max(g.state, std::fabs(fast_x(i) - ref_x(i)) / std::max(std::fabs(ref_x(i)), sigma_i));
+    for (int j = i; j < m; ++j)
+      g.covariance = std::max(g.covariance, std::fabs(fs.covariance(i, j) - ref_p(i, j)) / (sigma_i * std::sqrt(ref_p(j, j))));
+  }
+}
+
+void check_exact_at_one_step(double disturbance_noise) {
+  const std::vector<Step> steps = trace(tired_weaker<double>(disturbance_noise));
+  const kneectl::ClosedLoopConfig<double> cfg = tired_weaker<double>(disturbance_noise);
+  const double dt = 1.0 / cfg.controller.rate_hz;
+  const kneectl::FatigueEstimator<double> ref(cfg.controller.model, cfg.controller.estimator, dt, 1);
+  const kneectl::FastFatigueEstimator<double> fast(cfg.controller.model, cfg.controller.estimator, dt, 1);
+  ASSERT_EQ(fast.mean_substeps(), 1);
+  kneectl::FatigueEstimatorState<double> rs{};
+  kneectl::FastFatigueEstimatorState<double> fs{};
+  ref.reset(rs);
+  fast.reset(fs);
+  ExactGaps g;
+  const bool with_d = disturbance_noise > 0;
+  for (const Step& k : steps) {
+    ref.correct(rs, k.theta_rad);
+    fast.correct(fs, k.theta_rad);
+    note_gaps(rs, fs, with_d, g);
+    ref.predict(rs, k.torque_Nm, k.u_fes);
+    fast.predict(fs, k.torque_Nm, k.u_fes);
+    note_gaps(rs, fs, with_d, g);
+  }
+  std::printf("disturbance noise %.2f, one step per tick: max state gap %.3g, covariance gap %.3g (of their scales)\n",
+              disturbance_noise, g.state, g.covariance);
+  EXPECT_LE(g.state, 1e-9);
+  EXPECT_LE(g.covariance, 1e-9);
+}
+
+TEST(FastFatigueEstimator, EqualsTheReferenceAtOneStepPerTick) { check_exact_at_one_step(0.0); }
+TEST(FastFatigueEstimator, EqualsTheReferenceAtOneStepPerTickWithTheDisturbanceState) { check_exact_at_one_step(0.14); }
+
+// d̂ stays within ±m g l_c in both forms: a sensor that reads 0.3 rad
+// further than the model can explain for 30 s (the motor holding on)
+// drives d̂ to the bound, and both forms stop at it exactly.
+TEST(FastFatigueEstimator, BothFormsHoldTheDisturbanceAtItsBound) {
+  kneectl::ClosedLoopConfig<double> cfg = tired_weaker<double>(5.0);
+  const double dt = 1.0 / cfg.controller.rate_hz;
+  const kneectl::PlantParams<double>& model = cfg.controller.model;
+  const double limit = kneectl::disturbance_limit_Nm(model);
+  ASSERT_GT(limit, 15.0);  // 4.23 kg x 10 m/s^2 x 0.37 m = 15.65 N m
+  const kneectl::FatigueEstimator<double> ref(model, cfg.controller.estimator, dt, 10);
+  const kneectl::FastFatigueEstimator<double> fast(model, cfg.controller.estimator, dt, 10);
+  kneectl::FatigueEstimatorState<double> rs{};
+  kneectl::FastFatigueEstimatorState<double> fs{};
+  ref.reset(rs);
+  fast.reset(fs);
+  double ref_max = 0, fast_max = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const double theta_rad = k == 0 ? 0.0 : 1.5;  // far beyond where 0 N m leaves a hanging shank
+    ref.correct(rs, theta_rad);
+    fast.correct(fs, theta_rad);
+    ref_max = std::max(ref_max, std::fabs(rs.disturbance()));
+    fast_max = std::max(fast_max, std::fabs(fs.disturbance()));
+    ref.predict(rs, 0.0, 0.0);
+    fast.predict(fs, 0.0, 0.0);
+  }
+  EXPECT_EQ(ref_max, limit);
+  EXPECT_EQ(fast_max, limit);
+  EXPECT_TRUE(rs.finite());
+  EXPECT_TRUE(fs.finite());
+}
+
+// A model that has no gravity torque cannot bound d̂: validation refuses the
+// disturbance state with it, in the estimator's section.
+TEST(FastFatigueEstimator, NoGravityTorqueRefusesTheDisturbanceState) {
+  kneectl::ControllerConfig<double> c{};
+  c.estimator.enabled = true;
+  c.estimator.disturbance_noise_Nm_per_sqrt_s = 0.14;
+  ASSERT_TRUE(c.validate().ok());
+  c.model.shank.gravity_mps2 = 0.0;
+  const kneectl::ParamError e = c.validate();
+  ASSERT_FALSE(e.ok());
+  EXPECT_STREQ(e.field, "disturbance_noise_Nm_per_sqrt_s");
+  EXPECT_STREQ(e.section, "estimator");
+  c.estimator.disturbance_noise_Nm_per_sqrt_s = 0.0;  // the filter without d needs no bound
+  EXPECT_TRUE(c.validate().ok());
+  c.model.shank.gravity_mps2 = -10.0;  // a bound is its size: |m g l_c|
+  c.estimator.disturbance_noise_Nm_per_sqrt_s = 0.14;
+  EXPECT_TRUE(c.validate().ok());
+  EXPECT_EQ(kneectl::disturbance_limit_Nm(c.model), 4.23 * 10.0 * 0.37);
+}
+
 // The estimator targets (issue 15, tests/regression/fatigue_estimator_test.cpp
 // for the reference in double) for the fast form in float, the firmware's
 // arithmetic: a float closed loop gives the (noisy) samples and commands,
