@@ -57,7 +57,7 @@ option(KNEECTL_FW_ESTIMATOR "firmware: build the fatigue estimator in" ON)
 target_compile_definitions(fw_core INTERFACE KNEECTL_FATIGUE_ESTIMATOR=$<BOOL:${KNEECTL_FW_ESTIMATOR}>)
 # The estimator the firmware holds is its firmware-grade form
 # (fatigue_estimator_fast.hpp: P's upper triangle, the Jacobian's non-zeros,
-# 5 ms mean steps, fast_math.hpp's exp/sin/cos without errno); the host keeps
+# one 10 ms RK4 step of the mean per tick, fast_math.hpp's exp/sin/cos without errno); the host keeps
 # the reference form, which tests/core/fast_estimator_test.cpp holds it to.
 target_compile_definitions(fw_core INTERFACE KNEECTL_FAST_ESTIMATOR=1)
 # The pulse limits and the current slew limit (issue 22) are left out too, to

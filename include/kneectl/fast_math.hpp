@@ -11,13 +11,14 @@
 //              degree-7 Taylor polynomial of e^r (its truncation error is
 //              r^8/8! <= 5.3e-9, the rest is float rounding in Horner's
 //              scheme), times 2^k built in the exponent bits. Above 88.72
-//              it returns +inf, below -87.33 0 (std::exp's results in
-//              float, without errno); NaN stays NaN.
+//              it returns +inf (std::exp is still finite up to 88.7228),
+//              below -87.33 0 (std::exp gives subnormals down to -103.9):
+//              no subnormals, no errno; NaN stays NaN.
 //   fast_sincos: absolute error <= 3e-7 for |x| <= 400 rad: x = k π/2 + r,
-//              |r| <= π/4 (π/2 in two parts, the first with 12 significant
-//              bits so k·hi is exact for |k| < 4096), then the Taylor
+//              |r| <= π/4 (π/2 in two parts, the first with 8 significant
+//              bits so k·hi is exact for |k| < 65536), then the Taylor
 //              polynomials of sin to r^9 and of cos to r^8 (truncation
-//              <= 1.7e-8 and 2.4e-8), swapped and signed by k's quadrant.
+//              r^11/11! <= 1.8e-9 and r^10/10! <= 2.5e-8), swapped and signed by k's quadrant.
 //              Beyond 1e5 rad (an estimate that has left any knee) both are
 //              NaN, so the estimator's finite() check reports it.
 // For double the standard functions are used: the host's double runs are
@@ -78,7 +79,7 @@ template <typename Scalar>
       return {nan, nan};
     }
     constexpr float kTwoOverPi = 0.636619772367581343f;
-    constexpr float kPiOver2Hi = 1.5703125f;             // 0x3fc90000: 12 significant bits
+    constexpr float kPiOver2Hi = 1.5703125f;             // 0x3fc90000: 8 significant bits
     constexpr float kPiOver2Lo = 4.83826794896558e-4f;   // π/2 − kPiOver2Hi
     const std::int32_t k = static_cast<std::int32_t>(x * kTwoOverPi + (x < 0.0f ? -0.5f : 0.5f));
     const float kf = static_cast<float>(k);

@@ -263,10 +263,18 @@ add_test(NAME firmware_no_heap_no_double
 # Issue 24 built the fatigue estimator in (its firmware-grade form, the
 # firmware at -Os): 27,432 B / 1,032 B. The budgets become the issue's, 28 KiB
 # of flash and 2 KiB of static RAM. Without the estimator
-# (-DKNEECTL_FW_ESTIMATOR=OFF) it is 22,192 B / 776 B.
+# (-DKNEECTL_FW_ESTIMATOR=OFF) it is 22,192 B / 776 B, held to issue 19's
+# aim of 22 KiB and the RAM it had before the estimator.
+if(KNEECTL_FW_ESTIMATOR)
+  set(fw_ctrl_flash_budget 28672)
+  set(fw_ctrl_ram_budget 2048)
+else()
+  set(fw_ctrl_flash_budget 22528)
+  set(fw_ctrl_ram_budget 1024)
+endif()
 add_test(NAME firmware_controller_size
   COMMAND ${CMAKE_COMMAND} -DSIZE=${KNEECTL_ARM_SIZE} -DELF=${KNEECTL_FW_CTRL_ELF} -DOBJECT=${KNEECTL_FW_CAPI_LIB}
-          -DFLASH_BUDGET=28672 -DRAM_BUDGET=2048 -P ${fw_dir}/size_report.cmake)
+          -DFLASH_BUDGET=${fw_ctrl_flash_budget} -DRAM_BUDGET=${fw_ctrl_ram_budget} -P ${fw_dir}/size_report.cmake)
 
 set_tests_properties(firmware_paper_qemu firmware_matches_host firmware_ctrl_only_qemu
   firmware_exit_status_propagates firmware_no_heap_no_double firmware_controller_size
