@@ -139,8 +139,9 @@ struct Kernel {
         x = select(m, xn, x);
         tq = select(m, tqn, tq);
         // A NaN error never passes (the comparison below is false), so such a
-        // lane goes on to the cap.
-        max_error = xsimd::select(m, xsimd::select(error <= max_error, max_error, error), max_error);
+        // lane goes on to the cap; it is kept once seen, not overwritten by a
+        // later substep's finite error.
+        max_error = xsimd::select(m, xsimd::select((error > max_error) | xsimd::isnan(error), error, max_error), max_error);
         evaluations = xsimd::select(m, evaluations + B(4.0), evaluations);
       }
       const M passed = max_error <= one;
