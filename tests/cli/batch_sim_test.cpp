@@ -333,6 +333,30 @@ TEST(BatchSim, ATickOverToleranceAtTheCapFailsTheScenario) {
   EXPECT_EQ(free_run.result.status, kneectl::RunStatus::completed);
   EXPECT_EQ(free_run.result.ticks_recorded, 301u);
   EXPECT_TRUE(free_digest == capped_digest);
+
+  // Side by side in one batch: the capped lane retires and the ordinary lane
+  // beside it runs on, record for record as it does alone.
+  Digest alone_digest, side_capped_digest, side_free_digest;
+  kneectl::RunOutcome alone, side_capped, side_free;
+  int handed = 0;
+  kneectl::run_batched([&]() -> std::unique_ptr<kneectl::BatchJob> {
+    if (handed++ > 0) return nullptr;
+    return std::make_unique<CappedJob>(paper, kneectl::batch::kMaxAdaptiveSubsteps, alone_digest, alone);
+  });
+  handed = 0;
+  kneectl::run_batched([&]() -> std::unique_ptr<kneectl::BatchJob> {
+    switch (handed++) {
+      case 0: return std::make_unique<CappedJob>(paper, 1.0, side_capped_digest, side_capped);
+      case 1: return std::make_unique<CappedJob>(paper, kneectl::batch::kMaxAdaptiveSubsteps, side_free_digest, side_free);
+      default: return nullptr;
+    }
+  });
+  EXPECT_EQ(side_capped.result.status, kneectl::RunStatus::integrator_failed);
+  EXPECT_EQ(side_capped.result.failed_tick, failed);
+  EXPECT_TRUE(side_capped_digest == capped_digest);
+  EXPECT_EQ(side_free.result.status, kneectl::RunStatus::completed);
+  EXPECT_EQ(side_free.result.ticks_recorded, 301u);
+  EXPECT_TRUE(side_free_digest == alone_digest);
 }
 
 }  // namespace
