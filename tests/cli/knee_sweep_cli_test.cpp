@@ -108,8 +108,10 @@ TEST(KneeSweep, JobsDoNotChangeAByte) {
 
 // The sweep's integrator (rk4-adaptive by default; "base": the base file's,
 // rk4 with 10 substeps) against knee_sim with the same one.
+// Each test writes files of its own name: ctest runs the three at once.
 void expect_row_is_knee_sim(const std::vector<std::string>& sweep_integrator, const std::string& sim_integrator) {
-  const std::string sweep = write_file("cohort_row.yaml", kCohort);
+  const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::string sweep = write_file("cohort_row_" + test + ".yaml", kCohort);
   std::vector<std::string> args{"--config", kPaper, "--sweep", sweep, "--set", kShortRun};
   args.insert(args.end(), sweep_integrator.begin(), sweep_integrator.end());
   const ProcessResult r = knee_sweep(args);
@@ -126,7 +128,7 @@ void expect_row_is_knee_sim(const std::vector<std::string>& sweep_integrator, co
     argv.push_back(std::string(k) + "=" + row.at(column(header, k)));
   }
   EXPECT_EQ(row.at(column(header, "controller.scheduler.fatigue_threshold")), "0.95");
-  const std::string json_path = (kWork / "row6.json").string();
+  const std::string json_path = (kWork / ("row6_" + test + ".json")).string();
   argv.push_back("--summary-json");
   argv.push_back(json_path);
   const ProcessResult sim = run_process(argv, kKillAfterS);
