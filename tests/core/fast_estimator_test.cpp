@@ -158,8 +158,8 @@ void note_gaps(const Ref& rs, const Fast& fs, bool with_disturbance, ExactGaps& 
 }
 
 void check_exact_at_one_step(double disturbance_noise) {
-  const std::vector<Step> steps = trace(tired_weaker<double>(disturbance_noise));
   const kneectl::ClosedLoopConfig<double> cfg = tired_weaker<double>(disturbance_noise);
+  const std::vector<Step> steps = trace(cfg);
   const double dt = 1.0 / cfg.controller.rate_hz;
   const kneectl::FatigueEstimator<double> ref(cfg.controller.model, cfg.controller.estimator, dt, 1);
   const kneectl::FastFatigueEstimator<double> fast(cfg.controller.model, cfg.controller.estimator, dt, 1);
