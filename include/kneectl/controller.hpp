@@ -90,8 +90,8 @@ struct ControllerConfig {
       // The estimator integrates the whole model, so here it must be sound.
       if (ParamError e = estimator.validate(); !e.ok()) return e.in("estimator");
       if (ParamError e = model.shank.validate(); !e.ok()) return e.in("model.shank");
-      // d̂ is kept within ±m g l_c (fatigue_estimator.hpp): with 0 there is no bound.
-      if (estimator.disturbance_noise_Nm_per_sqrt_s > Scalar(0) && !(max_gravity_torque_Nm(model.shank) != Scalar(0)))
+      // d̂ is kept within ±disturbance_limit_Nm (fatigue_estimator.hpp): 0 is no bound.
+      if (estimator.disturbance_noise_Nm_per_sqrt_s > Scalar(0) && !(disturbance_limit_Nm(model) > Scalar(0)))
         return {"disturbance_noise_Nm_per_sqrt_s", "0 when the controller's model has no gravity torque (m g l_c = 0)",
                 "estimator"};
       if (ParamError e = model.passive.validate(); !e.ok()) return e.in("model.passive");
